@@ -1,0 +1,65 @@
+# IGEV-MVS / IGEV-Stereo in C++ (LibTorch) with a CPU-capable reconstruction pipeline.
+#
+# Library graph (dependencies point one way):
+#   igev_base (io/base, std only) <- igev_checkpoint (io/checkpoint, std only)
+#   igev_base <- igev_io (io/, OpenCV, Eigen, Open3D)      <- igev_fusion (fusion/) <- igev_eval (eval/)
+#   igev_checkpoint <- igev_core (stereo/core, LibTorch)   <- igev_stereo_net (stereo/), igev_mvs_net (mvs/)
+#   pipelines (mvs/pipeline, stereo/app) join the two worlds; apps/ link everything.
+# The network libraries (core, stereo_net, mvs_net) depend only on LibTorch and the standard library,
+# so `cmake -DIGEV_NETWORK_ONLY=ON -DTorch_DIR=...` builds them alone against another LibTorch (e.g. CUDA).
+cmake_minimum_required(VERSION 3.18)
+# C is enabled because PCL's CMake config pulls VTK, whose targets name MPI::MPI_C.
+project(igev_mvs_cpp C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TESTS_ENABLED "Build the GoogleTest suites" ON)
+option(IGEV_NETWORK_ONLY "Build only the LibTorch network libraries (and their tests)" OFF)
+option(WERROR_ENABLED "Treat warnings as errors" OFF)
+option(ASAN_ENABLED "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(WERROR_ENABLED)
+  add_compile_options(-Werror)
+endif()
+if(ASAN_ENABLED)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(cmake/igev_helpers.cmake)
+include_directories(${PROJECT_SOURCE_DIR})
+
+find_package(Threads REQUIRED)
+find_package(Torch REQUIRED)
+if(NOT IGEV_NETWORK_ONLY)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+  find_package(Open3D REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+  find_package(Ceres REQUIRED)
+  find_library(MATIO_LIBRARY NAMES matio REQUIRED)
+  find_path(MATIO_INCLUDE_DIR NAMES matio.h REQUIRED)
+endif()
+if(TESTS_ENABLED)
+  enable_testing()
+  find_package(GTest REQUIRED)
+endif()
+
+add_subdirectory(io)
+add_subdirectory(stereo)
+add_subdirectory(mvs)
+if(NOT IGEV_NETWORK_ONLY)
+  add_subdirectory(fusion)
+  add_subdirectory(eval)
+  add_subdirectory(apps)
+endif()
+if(TESTS_ENABLED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,3 @@
+igev_add_library(NAME igev_base
+  SRCS check.h check.cc logging.h logging.cc file_util.h file_util.cc progress.h progress.cc
+  PUBLIC_LINK_LIBS Threads::Threads)

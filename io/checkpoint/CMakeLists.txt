@@ -1,0 +1,1 @@
+# igev_checkpoint: PyTorch checkpoint (zip + pickle) reader, standard library only.

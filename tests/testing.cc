@@ -1,0 +1,71 @@
+#include "tests/testing.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <mutex>
+#include <vector>
+
+namespace igev::testing {
+namespace fs = std::filesystem;
+namespace {
+
+std::vector<std::string>& DirsToRemove() {
+  static std::vector<std::string> dirs;
+  return dirs;
+}
+
+struct Cleaner {
+  ~Cleaner() {
+    if (std::getenv("IGEV_KEEP_TEST_DIRS") != nullptr) return;
+    for (const std::string& d : DirsToRemove()) {
+      std::error_code ec;
+      fs::remove_all(d, ec);
+    }
+  }
+};
+Cleaner cleaner;
+
+}  // namespace
+
+std::string SourceDir() {
+  const char* env = std::getenv("IGEV_SOURCE_DIR");
+  return env ? std::string(env) : fs::current_path().string();
+}
+
+std::string SharedDir() {
+  const char* env = std::getenv("IGEV_SHARED_DIR");
+  fs::path dir = env ? fs::path(env) : fs::path(SourceDir()) / ".." / "shared";
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return "";
+  return fs::canonical(dir, ec).string();
+}
+
+std::string SharedPath(const std::string& relative) {
+  const std::string dir = SharedDir();
+  if (dir.empty()) return "";
+  const fs::path p = fs::path(dir) / relative;
+  std::error_code ec;
+  return fs::exists(p, ec) ? p.string() : "";
+}
+
+bool SharedRequired() {
+  const char* env = std::getenv("IGEV_REQUIRE_SHARED");
+  return env != nullptr && std::string(env) == "1";
+}
+
+std::string CreateTestDir(const std::string& name) {
+  static std::atomic<int> counter{0};
+  static std::mutex mutex;
+  const fs::path dir = fs::temp_directory_path() /
+                       ("igev_test_" + name + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::lock_guard<std::mutex> lock(mutex);
+  DirsToRemove().push_back(dir.string());
+  return dir.string();
+}
+
+}  // namespace igev::testing
