@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Installs every build and run-time dependency from Debian 12 packages. Idempotent: packages that are
+# already installed are skipped, so running it again is quick. Needs root (or sudo).
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git
+  libtorch-dev            # LibTorch 1.13 (CPU): the networks
+  libopenblas0-pthread    # makes LibTorch's matmul ~5x faster than the reference BLAS
+  colmap                  # SfM (feature extraction, matching, mapper, undistorter) on CPU
+  libopencv-dev           # images, remap, undistortion, SGBM
+  libeigen3-dev           # geometry
+  libopen3d-dev           # PLY, normals, Poisson meshing, ray casting
+  libpcl-dev              # point-cloud utilities
+  libceres-dev            # robust Sim(3) alignment
+  libgtest-dev libgmock-dev
+  libmatio-dev libhdf5-dev  # DTU .mat observation masks (matio's pkg-config names -lhdf5)
+  nlohmann-json3-dev      # JSON summaries and reports
+  libcli11-dev            # command-line parsing
+  libnanoflann-dev        # KD-trees for the DTU evaluation and fusion
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install_deps: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null; then SUDO="sudo"; else
+    echo "install_deps: need root to install: ${missing[*]}" >&2; exit 1
+  fi
+fi
+
+echo "install_deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+if ! $SUDO apt-get update -q; then
+  echo "install_deps: 'apt-get update' failed; check the network / apt sources" >&2
+  exit 1
+fi
+if ! $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"; then
+  echo "install_deps: could not install some of: ${missing[*]}" >&2
+  for p in "${missing[@]}"; do
+    apt-cache policy "$p" | grep -q 'Candidate: (none)' && echo "  package '$p' is not available in the configured apt sources" >&2
+  done
+  exit 1
+fi
+echo "install_deps: done"
