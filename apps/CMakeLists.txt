@@ -4,6 +4,6 @@ find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 add_library(igev_app_common INTERFACE)
 target_include_directories(igev_app_common INTERFACE ${CLI11_INCLUDE_DIR})
 
-foreach(fragment eval_dtu fuse mvs stereo align synth train bench eval_stereo)
+foreach(fragment eval_dtu fuse mesh mvs stereo align synth train bench eval_stereo)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${fragment}.cmake OPTIONAL)
 endforeach()

@@ -1,0 +1,59 @@
+// Reader (and writer) of PyTorch's torch.save files, standard library only (no LibTorch).
+//
+// Container: a zip archive, entries STORED, all under one folder "<prefix>/" (the name torch.save took
+// from the file name, or "archive/"): "<prefix>/data.pkl" is the pickled object, "<prefix>/data/<key>"
+// holds the raw little-endian bytes of storage <key>, "<prefix>/version" is "3\n".
+// The pickle (protocol 2) builds tensors with REDUCE(torch._utils._rebuild_tensor_v2,
+// (storage, offset, size, stride, requires_grad, backward_hooks)), where storage is BINPERSID of
+// ('storage', <torch.XStorage GLOBAL>, key, location, numel). State dicts are
+// collections.OrderedDict (LibTorch 1.13's pickle_load fails on those, hence this reader), possibly
+// with a BUILD of {'_metadata': ...} after the items, and possibly nested ({'model': state_dict}).
+// See ../shared/docs/checkpoint_format.md.
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace igev::ckpt {
+
+enum class ScalarType { kFloat32, kFloat64, kFloat16, kBFloat16, kInt64, kInt32, kInt16, kInt8, kUInt8, kBool };
+size_t ElementSize(ScalarType type);
+std::string ScalarTypeName(ScalarType type);
+
+// A tensor as stored: a view (sizes, strides, offset in elements) into a shared storage of raw bytes.
+struct TensorRecord {
+  ScalarType dtype = ScalarType::kFloat32;
+  std::vector<int64_t> sizes;
+  std::vector<int64_t> strides;
+  int64_t storage_offset = 0;
+  std::string storage_key;
+  std::shared_ptr<const std::vector<uint8_t>> storage;  // the whole storage, little-endian
+
+  int64_t numel() const;
+};
+
+using NamedTensors = std::vector<std::pair<std::string, TensorRecord>>;
+
+// Reads a checkpoint and returns its state dict in file order. The state dict is the top-level object
+// if it maps names to tensors, else the first of 'model', 'state_dict', 'model_state_dict', 'net'
+// that does (searched recursively). Throws igev::DataError naming the file on anything malformed:
+// not a zip, truncated, missing data.pkl or storage, unsupported pickle opcode (named, with offset),
+// unknown GLOBAL, tensor view out of its storage's bounds.
+NamedTensors ReadStateDict(const std::string& path);
+NamedTensors ReadStateDict(const std::vector<uint8_t>& file_bytes, const std::string& source);
+
+// Reads every tensor of a plain dict file (the fixtures' .pt files: dict name -> tensor).
+// Non-tensor values are skipped.
+NamedTensors ReadTensorDict(const std::string& path);
+
+// Writes `tensors` as torch.save does, in the authors' checkpoint format: if `wrap_key` is non-empty
+// the file holds {wrap_key: OrderedDict(name -> tensor)}, else the OrderedDict itself. Names are
+// written as given (add "module." yourself to match nn.DataParallel checkpoints). Contiguous
+// tensors only. Atomic (temporary file, then rename). The authors' Python code can torch.load it.
+void WriteStateDict(const std::string& path, const NamedTensors& tensors, const std::string& wrap_key = "model");
+
+}  // namespace igev::ckpt
