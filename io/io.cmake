@@ -2,6 +2,7 @@
 # Open3D stays PRIVATE: its headers are only included by point_cloud.cc.
 igev_add_library(NAME igev_io
   SRCS
+    colmap_model.h colmap_model.cc colmap_model_text.cc
     mvsnet_io.h mvsnet_io.cc
     depth_io.h depth_io.cc
     image_io.h image_io.cc
