@@ -34,6 +34,8 @@ struct TensorRecord {
   std::shared_ptr<const std::vector<uint8_t>> storage;  // the whole storage, little-endian
 
   int64_t numel() const;
+  // True if the view is the C-contiguous (row-major, dense) layout of its sizes.
+  bool is_contiguous() const;
 };
 
 using NamedTensors = std::vector<std::pair<std::string, TensorRecord>>;
@@ -42,18 +44,33 @@ using NamedTensors = std::vector<std::pair<std::string, TensorRecord>>;
 // if it maps names to tensors, else the first of 'model', 'state_dict', 'model_state_dict', 'net'
 // that does (searched recursively). Throws igev::DataError naming the file on anything malformed:
 // not a zip, truncated, missing data.pkl or storage, unsupported pickle opcode (named, with offset),
-// unknown GLOBAL, tensor view out of its storage's bounds.
+// unknown GLOBAL where a tensor is needed, tensor view out of its storage's bounds, storage size not
+// matching its zip entry, CRC mismatch, compressed entry.
 NamedTensors ReadStateDict(const std::string& path);
+NamedTensors ReadStateDict(std::istream& stream, const std::string& source);
 NamedTensors ReadStateDict(const std::vector<uint8_t>& file_bytes, const std::string& source);
 
-// Reads every tensor of a plain dict file (the fixtures' .pt files: dict name -> tensor).
-// Non-tensor values are skipped.
+// Reads every tensor of a plain dict file (the fixtures' .pt files: dict name -> tensor), in file
+// order. Non-tensor values (ints, strings, ...) are skipped; a value built by an unsupported torch
+// GLOBAL (sparse or quantized tensors, ...) is an error.
 NamedTensors ReadTensorDict(const std::string& path);
+NamedTensors ReadTensorDict(const std::vector<uint8_t>& file_bytes, const std::string& source);
 
 // Writes `tensors` as torch.save does, in the authors' checkpoint format: if `wrap_key` is non-empty
 // the file holds {wrap_key: OrderedDict(name -> tensor)}, else the OrderedDict itself. Names are
-// written as given (add "module." yourself to match nn.DataParallel checkpoints). Contiguous
-// tensors only. Atomic (temporary file, then rename). The authors' Python code can torch.load it.
+// written as given (add "module." yourself to match nn.DataParallel checkpoints). Records that share
+// one storage object keep sharing it; views (offset, strides) are written as they are, after a bounds
+// check. Archive layout: "archive/data.pkl", "archive/data/<i>", "archive/version" = "3\n", every
+// entry STORED and 64-byte aligned. The path overload is atomic (temporary file, then rename).
+// Python's torch.load reads the result.
 void WriteStateDict(const std::string& path, const NamedTensors& tensors, const std::string& wrap_key = "model");
+void WriteStateDict(std::ostream& stream, const NamedTensors& tensors, const std::string& wrap_key = "model");
+
+// Writes a plain dict {name: tensor}, like the fixtures' .pt files (which LibTorch's torch::pickle_load
+// also reads: useful to cross-check the writer against PyTorch's own reader).
+void WriteTensorDict(const std::string& path, const NamedTensors& tensors);
+
+// The archive bytes WriteStateDict / WriteTensorDict produce (plain_dict selects the latter).
+std::vector<uint8_t> SerializeTensors(const NamedTensors& tensors, const std::string& wrap_key, bool plain_dict);
 
 }  // namespace igev::ckpt
