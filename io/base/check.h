@@ -32,8 +32,8 @@ class DataError : public Error {
 
 namespace internal {
 
-// Collects a message with operator<< and throws when destroyed at the end of the full expression.
-template <typename ErrorT>
+// Collects a message with operator<< and throws when destroyed at the end of the full expression:
+// igev::Error(prefix + message) for checks, igev::DataError(source, message) for data errors.
 class Thrower {
  public:
   explicit Thrower(std::string prefix) : prefix_(std::move(prefix)) {}
@@ -45,7 +45,7 @@ class Thrower {
   }
   [[noreturn]] ~Thrower() noexcept(false) {
     if (is_data_) throw DataError(source_, stream_.str());
-    throw ErrorT(prefix_ + stream_.str());
+    throw Error(prefix_ + stream_.str());
   }
 
  private:
@@ -63,7 +63,7 @@ std::string CheckPrefix(const char* file, int line, const char* condition);
 #define THROW_CHECK(cond)                                                                   \
   if (cond) {                                                                               \
   } else                                                                                    \
-    ::igev::internal::Thrower<::igev::Error>(::igev::internal::CheckPrefix(__FILE__, __LINE__, #cond))
+    ::igev::internal::Thrower(::igev::internal::CheckPrefix(__FILE__, __LINE__, #cond))
 
 #define THROW_CHECK_OP(a, op, b) \
   THROW_CHECK((a)op(b)) << "(" << (a) << " vs. " << (b) << ") "
@@ -75,7 +75,7 @@ std::string CheckPrefix(const char* file, int line, const char* condition);
 #define THROW_CHECK_GE(a, b) THROW_CHECK_OP(a, >=, b)
 
 // Throws igev::DataError("<source>: <message>"). Use as THROW_DATA_ERROR(path) << "truncated";
-#define THROW_DATA_ERROR(source) ::igev::internal::Thrower<::igev::DataError>((source), true)
+#define THROW_DATA_ERROR(source) ::igev::internal::Thrower((source), true)
 
 // Throws a DataError naming `source` unless cond holds.
 #define DATA_CHECK(cond, source) \
