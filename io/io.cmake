@@ -11,3 +11,14 @@ igev_add_library(NAME igev_io
   PRIVATE_LINK_LIBS Open3D::Open3D)
 target_include_directories(igev_io PUBLIC ${OpenCV_INCLUDE_DIRS})
 
+igev_add_test(NAME io_base_test CTEST_NAME io/base_test SRCS base_test.cc LINK_LIBS igev_base)
+igev_add_test(NAME io_colmap_model_test CTEST_NAME io/colmap_model_test SRCS colmap_model_test.cc
+  LINK_LIBS igev_io LABELS data)
+igev_add_test(NAME io_mvsnet_io_test CTEST_NAME io/mvsnet_io_test SRCS mvsnet_io_test.cc
+  LINK_LIBS igev_io LABELS data)
+igev_add_test(NAME io_depth_io_test CTEST_NAME io/depth_io_test SRCS depth_io_test.cc
+  LINK_LIBS igev_io LABELS data)
+igev_add_test(NAME io_image_io_test CTEST_NAME io/image_io_test SRCS image_io_test.cc
+  LINK_LIBS igev_io LABELS data)
+igev_add_test(NAME io_point_cloud_test CTEST_NAME io/point_cloud_test SRCS point_cloud_test.cc
+  LINK_LIBS igev_io LABELS data)

@@ -1,5 +1,6 @@
 #include "io/mvsnet_io.h"
 
+#include <Eigen/LU>
 #include <charconv>
 #include <cmath>
 #include <cstdio>

@@ -1,0 +1,121 @@
+// Tests of io/base (checks, atomic files, progress formatting); registered by io/io.cmake.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/progress.h"
+#include "tests/testing.h"
+
+namespace igev {
+namespace {
+
+size_t CountEntries(const std::string& dir) {
+  size_t n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    (void)entry;
+    ++n;
+  }
+  return n;
+}
+
+TEST(Check, ErrorsCarryContext) {
+  try {
+    THROW_CHECK_EQ(1 + 1, 3) << "extra context";
+    ADD_FAILURE();
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("base_test.cc"), std::string::npos) << what;
+    EXPECT_NE(what.find("extra context"), std::string::npos) << what;
+    EXPECT_NE(what.find("(2 vs. 3)"), std::string::npos) << what;
+  }
+  try {
+    THROW_DATA_ERROR("scan1/cams/00000000_cam.txt") << "truncated";
+    ADD_FAILURE();
+  } catch (const DataError& e) {
+    EXPECT_EQ(std::string(e.what()), "scan1/cams/00000000_cam.txt: truncated");
+    EXPECT_EQ(e.source(), "scan1/cams/00000000_cam.txt");
+  }
+  EXPECT_NO_THROW(THROW_CHECK(true) << "never evaluated");
+}
+
+TEST(FileUtil, AtomicWriteCommitsOnSuccess) {
+  const std::string dir = testing::CreateTestDir("atomic_ok");
+  const std::string path = JoinPath(dir, "out.txt");
+  WriteFileAtomically(path, [](std::ostream& out) { out << "hello"; });
+  EXPECT_EQ(ReadFileText(path), "hello");
+  // Overwrite replaces the content as a whole.
+  WriteFileAtomically(path, [](std::ostream& out) { out << "second"; });
+  EXPECT_EQ(ReadFileText(path), "second");
+  EXPECT_EQ(CountEntries(dir), 1u);
+}
+
+TEST(FileUtil, AtomicWriteLeavesNoTemporaryOnException) {
+  const std::string dir = testing::CreateTestDir("atomic_throw");
+  const std::string path = JoinPath(dir, "out.bin");
+  WriteFileAtomically(path, [](std::ostream& out) { out << "old"; });
+  EXPECT_THROW(WriteFileAtomically(path,
+                                   [](std::ostream& out) {
+                                     out << "partial data";
+                                     throw std::runtime_error("writer failed");
+                                   }),
+               std::runtime_error);
+  EXPECT_EQ(ReadFileText(path), "old");  // the previous file is untouched
+  EXPECT_EQ(CountEntries(dir), 1u);      // and no temporary remains
+
+  const std::string via = JoinPath(dir, "image.png");
+  EXPECT_THROW(WriteFileAtomicallyVia(via,
+                                      [](const std::string& tmp) {
+                                        EXPECT_EQ(LowerExtension(tmp), ".png");  // extension kept for writers
+                                        std::ofstream(tmp) << "half";
+                                        throw std::runtime_error("encoder failed");
+                                      }),
+               std::runtime_error);
+  EXPECT_FALSE(FileExists(via));
+  EXPECT_EQ(CountEntries(dir), 1u);
+  // A writer that never creates its file is an error, not a silent success.
+  EXPECT_THROW(WriteFileAtomicallyVia(via, [](const std::string&) {}), DataError);
+  EXPECT_EQ(CountEntries(dir), 1u);
+}
+
+TEST(FileUtil, ReadErrorsNameTheFile) {
+  const std::string dir = testing::CreateTestDir("read_errors");
+  try {
+    ReadFileBytes(JoinPath(dir, "missing.bin"));
+    ADD_FAILURE();
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.bin"), std::string::npos);
+  }
+  EXPECT_THROW(OpenInputFile(dir), DataError);  // a directory
+  const std::string nested = JoinPath(JoinPath(dir, "a"), "b");
+  CreateDirs(nested);
+  CreateDirs(nested);  // idempotent
+  EXPECT_TRUE(DirExists(nested));
+  EXPECT_EQ(LowerExtension("x/y/Depth.PFM"), ".pfm");
+  EXPECT_EQ(LowerExtension("noext"), "");
+}
+
+TEST(Progress, FormatDuration) {
+  EXPECT_EQ(FormatDuration(4.16), "4.2s");
+  EXPECT_EQ(FormatDuration(0), "0.0s");
+  EXPECT_EQ(FormatDuration(185), "3m05s");
+  EXPECT_EQ(FormatDuration(3600 + 2 * 60 + 30), "1h02m");
+  EXPECT_EQ(FormatDuration(-1), "?");
+  EXPECT_EQ(FormatDuration(std::numeric_limits<double>::infinity()), "?");
+}
+
+TEST(Progress, ReporterCountsSteps) {
+  ProgressReporter progress("depth", 3);
+  progress.Step("a");
+  progress.Skip("b", "exists");
+  progress.Step();
+  EXPECT_EQ(progress.done(), 3);
+  Timer timer;
+  EXPECT_GE(timer.ElapsedSeconds(), 0.0);
+}
+
+}  // namespace
+}  // namespace igev

@@ -1,0 +1,249 @@
+#include "io/point_cloud.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <random>
+#include <sstream>
+
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/progress.h"
+#include "tests/testing.h"
+
+namespace igev::io {
+namespace {
+
+void ExpectDataError(const std::function<void()>& f, const std::string& needle) {
+  try {
+    f();
+    ADD_FAILURE() << "expected a DataError mentioning '" << needle << "'";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+PointCloud RandomCloud(size_t n, bool normals, bool colors, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-500, 500);
+  PointCloud cloud;
+  for (size_t i = 0; i < n; ++i) {
+    cloud.points.emplace_back(u(rng), u(rng), u(rng));
+    if (normals) cloud.normals.push_back(Eigen::Vector3f(u(rng), u(rng), u(rng)).normalized());
+    if (colors) cloud.colors.push_back({uint8_t(rng()), uint8_t(rng()), uint8_t(rng())});
+  }
+  return cloud;
+}
+
+void ExpectSameCloud(const PointCloud& a, const PointCloud& b, float tol) {
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_EQ(a.HasNormals(), b.HasNormals());
+  ASSERT_EQ(a.HasColors(), b.HasColors());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_LE((a.points[i] - b.points[i]).cwiseAbs().maxCoeff(), tol * (1 + a.points[i].cwiseAbs().maxCoeff()))
+        << i;
+    if (a.HasNormals()) {
+      ASSERT_LE((a.normals[i] - b.normals[i]).cwiseAbs().maxCoeff(), tol) << i;
+    }
+    if (a.HasColors()) {
+      ASSERT_EQ(a.colors[i], b.colors[i]) << i;
+    }
+  }
+}
+
+std::string WriteText(const std::string& dir, const std::string& name, const std::string& content) {
+  const std::string path = JoinPath(dir, name);
+  std::ofstream out(path, std::ios::binary);
+  out << content;
+  return path;
+}
+
+class PointCloudRoundTrip : public ::testing::TestWithParam<std::tuple<bool, bool, bool>> {};
+
+TEST_P(PointCloudRoundTrip, PathAndStream) {
+  const auto [binary, normals, colors] = GetParam();
+  const PointCloud cloud = RandomCloud(257, normals, colors, 11);
+  const std::string dir = testing::CreateTestDir("ply_roundtrip");
+  const std::string path = JoinPath(dir, "cloud.ply");
+  WritePointCloudPly(path, cloud, binary);
+  // Binary float is exact; ASCII keeps enough digits for float precision.
+  const float tol = binary ? 0.0f : 1e-5f;
+  ExpectSameCloud(cloud, ReadPointCloudPly(path), tol);
+  std::stringstream buffer;
+  WritePointCloudPly(buffer, cloud, binary);
+  ExpectSameCloud(cloud, ReadPointCloudPly(buffer, "buffer"), tol);
+  size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) files += entry.is_regular_file();
+  EXPECT_EQ(files, 1u);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllLayouts, PointCloudRoundTrip,
+                         ::testing::Combine(::testing::Bool(), ::testing::Bool(), ::testing::Bool()));
+
+TEST(PointCloudPly, ReadsFusionFixture) {
+  IGEV_SHARED_OR_SKIP(path, "fixtures/dtu_eval/cloud_fused.ply");
+  const PointCloud cloud = ReadPointCloudPly(path);
+  ASSERT_EQ(cloud.size(), 40928u);
+  EXPECT_TRUE(cloud.HasColors());
+  EXPECT_FALSE(cloud.HasNormals());
+  // Independent decoding of the first and last vertex (header, then 15-byte records).
+  const std::string bytes = ReadFileText(path);
+  const size_t data = bytes.find("end_header\n") + std::strlen("end_header\n");
+  ASSERT_EQ(bytes.size() - data, 40928u * 15);
+  for (size_t i : {size_t(0), size_t(40927)}) {
+    float xyz[3];
+    std::memcpy(xyz, bytes.data() + data + i * 15, 12);
+    EXPECT_EQ(cloud.points[i], Eigen::Vector3f(xyz[0], xyz[1], xyz[2])) << i;
+    EXPECT_EQ(cloud.colors[i][0], static_cast<uint8_t>(bytes[data + i * 15 + 12])) << i;
+    EXPECT_EQ(cloud.colors[i][2], static_cast<uint8_t>(bytes[data + i * 15 + 14])) << i;
+  }
+  IGEV_SHARED_OR_SKIP(ref, "fixtures/fusion_dtu_layout/fused_reference.ply");
+  EXPECT_EQ(ReadPointCloudPly(ref).size(), 40928u);
+}
+
+TEST(PointCloudPly, ReadsAsciiWithOtherPropertyTypes) {
+  const std::string dir = testing::CreateTestDir("ply_ascii");
+  const std::string path = WriteText(dir, "a.ply",
+                                     "ply\nformat ascii 1.0\ncomment hand written\nelement vertex 2\n"
+                                     "property double x\nproperty double y\nproperty double z\n"
+                                     "property float confidence\n"
+                                     "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                                     "end_header\n1.5 2 3 0.9 255 0 7\n-4 5e2 6.25 0.1 1 2 3\n");
+  const PointCloud cloud = ReadPointCloudPly(path);
+  ASSERT_EQ(cloud.size(), 2u);
+  EXPECT_EQ(cloud.points[1], Eigen::Vector3f(-4, 500, 6.25));
+  ASSERT_TRUE(cloud.HasColors());
+  EXPECT_EQ(cloud.colors[0], (std::array<uint8_t, 3>{255, 0, 7}));
+}
+
+TEST(PointCloudPly, BadInput) {
+  const std::string dir = testing::CreateTestDir("ply_bad");
+  ExpectDataError([&] { ReadPointCloudPly(JoinPath(dir, "missing.ply")); }, "missing.ply");
+  ExpectDataError([&] { ReadPointCloudPly(WriteText(dir, "garbage.ply", "not a ply file\n")); }, "garbage.ply");
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
+  ExpectDataError([&] { ReadPointCloudPly(WriteText(dir, "truncated.ply", header + std::string(40, '\0'))); },
+                  "truncated.ply");
+  ExpectDataError(
+      [&] {
+        ReadPointCloudPly(WriteText(dir, "empty.ply",
+                                    "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+                                    "property float z\nend_header\n"));
+      },
+      "empty.ply");
+  ExpectDataError(
+      [&] {
+        ReadPointCloudPly(WriteText(dir, "nan.ply",
+                                    "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                                    "property float z\nend_header\n1 2 3\nnan 0 0\n"));
+      },
+      "non-finite");
+  std::istringstream garbage("ply\nformat what 1.0\n");
+  ExpectDataError([&] { ReadPointCloudPly(garbage, "stream.ply"); }, "stream.ply");
+  // Attribute arrays of the wrong length are a caller error.
+  PointCloud bad = RandomCloud(3, false, false, 1);
+  bad.colors.resize(2);
+  EXPECT_THROW(WritePointCloudPly(JoinPath(dir, "bad.ply"), bad), Error);
+}
+
+TriangleMesh Tetrahedron(bool normals, bool colors) {
+  TriangleMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  mesh.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  if (normals) {
+    for (const auto& v : mesh.vertices) mesh.vertex_normals.push_back((v - Eigen::Vector3f(0.25f, 0.25f, 0.25f)).normalized());
+  }
+  if (colors) mesh.vertex_colors = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {10, 20, 30}};
+  return mesh;
+}
+
+TEST(TriangleMeshPly, RoundTrip) {
+  const std::string dir = testing::CreateTestDir("mesh");
+  for (bool binary : {true, false}) {
+    for (bool attributes : {true, false}) {
+      const TriangleMesh mesh = Tetrahedron(attributes, attributes);
+      const std::string path = JoinPath(dir, "mesh.ply");
+      WriteTriangleMeshPly(path, mesh, binary);
+      std::stringstream buffer;
+      WriteTriangleMeshPly(buffer, mesh, binary);
+      for (const TriangleMesh& back : {ReadTriangleMeshPly(path), ReadTriangleMeshPly(buffer, "buffer")}) {
+        ASSERT_EQ(back.vertices.size(), 4u);
+        ASSERT_EQ(back.triangles.size(), 4u);
+        for (size_t i = 0; i < 4; ++i) {
+          EXPECT_LE((back.vertices[i] - mesh.vertices[i]).norm(), 1e-6f);
+          EXPECT_EQ(back.triangles[i], mesh.triangles[i]);
+        }
+        EXPECT_EQ(back.vertex_normals.size(), mesh.vertex_normals.size());
+        EXPECT_EQ(back.vertex_colors, mesh.vertex_colors);
+      }
+    }
+  }
+}
+
+TEST(TriangleMeshPly, BadInput) {
+  const std::string dir = testing::CreateTestDir("mesh_bad");
+  ExpectDataError(
+      [&] {
+        ReadTriangleMeshPly(WriteText(dir, "badface.ply",
+                                      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                      "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                      "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"));
+      },
+      "badface.ply");
+  ExpectDataError([&] { ReadTriangleMeshPly(JoinPath(dir, "none.ply")); }, "none.ply");
+}
+
+TEST(TriangleMeshObj, WritesVerticesColorsAndOneBasedFaces) {
+  const std::string dir = testing::CreateTestDir("obj");
+  const std::string path = JoinPath(dir, "m.obj");
+  WriteTriangleMeshObj(path, Tetrahedron(false, true));
+  std::istringstream in(ReadFileText(path));
+  std::string line;
+  int v = 0, f = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("v ", 0) == 0) {
+      std::istringstream words(line.substr(2));
+      double x, y, z, r, g, b;
+      ASSERT_TRUE(words >> x >> y >> z >> r >> g >> b) << line;
+      if (v == 1) {
+        EXPECT_EQ(x, 1.0);
+        EXPECT_EQ(g, 1.0);
+        EXPECT_EQ(r, 0.0);
+      }
+      ++v;
+    } else if (line.rfind("f ", 0) == 0) {
+      if (f == 0) {
+        EXPECT_EQ(line, "f 1 3 2");
+      }
+      ++f;
+    }
+  }
+  EXPECT_EQ(v, 4);
+  EXPECT_EQ(f, 4);
+  TriangleMesh bad = Tetrahedron(false, false);
+  bad.triangles.push_back({0, 1, 9});
+  EXPECT_THROW(WriteTriangleMeshObj(JoinPath(dir, "bad.obj"), bad), Error);
+}
+
+// A 2M-point binary cloud must read in well under a second per million points (10M in a few seconds).
+TEST(PointCloudPly, LargeBinaryReadIsFast) {
+  const std::string dir = testing::CreateTestDir("ply_large");
+  const std::string path = JoinPath(dir, "large.ply");
+  const PointCloud cloud = RandomCloud(2000000, false, true, 5);
+  WritePointCloudPly(path, cloud, true);
+  Timer timer;
+  const PointCloud back = ReadPointCloudPly(path);
+  const double seconds = timer.ElapsedSeconds();
+  EXPECT_EQ(back.size(), cloud.size());
+  EXPECT_EQ(back.points.back(), cloud.points.back());
+  EXPECT_LT(seconds, 2.0) << "reading 2M points took " << seconds << " s";
+}
+
+}  // namespace
+}  // namespace igev::io
