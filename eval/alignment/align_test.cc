@@ -229,7 +229,8 @@ TEST(Icp, PointToPlaneRecoversASmallRigidOffset) {
   // rigid should undo the offset.
   const Eigen::Matrix4d residual = result.rigid * offset.Matrix();
   EXPECT_LT(RotationAngleDeg(residual.topLeftCorner<3, 3>(), Eigen::Matrix3d::Identity()), 0.05);
-  EXPECT_LT(residual.topRightCorner<3, 1>().norm(), 2e-4);
+  const Eigen::Vector3d residual_translation = residual.topRightCorner<3, 1>();
+  EXPECT_LT(residual_translation.norm(), 2e-4);
   EXPECT_THROW(RefineIcpPointToPlane(io::PointCloud(), gt, options), Error);
 }
 

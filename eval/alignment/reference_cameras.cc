@@ -1,6 +1,7 @@
 #include "eval/alignment/reference_cameras.h"
 
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -56,6 +57,13 @@ void CheckRotation(const Eigen::Matrix3d& R, const std::string& source, const st
     THROW_DATA_ERROR(source) << what << " is not a rotation matrix (|R^T R - I| = " << orthonormality
                              << ", det = " << R.determinant() << ")";
   }
+}
+
+// Nearest rotation (SVD): the files print 6 digits, and with an exactly orthonormal R the centre
+// recomputed from t = -R C is C again to machine precision.
+Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return svd.matrixU() * svd.matrixV().transpose();
 }
 
 void CheckIntrinsics(const Eigen::Matrix3d& K, const std::string& source, const std::string& what) {
@@ -198,7 +206,7 @@ ReferenceCamera ReadStrechaCamera(std::istream& in, const std::string& source, c
   }
   std::string extra;
   if (in >> extra) THROW_DATA_ERROR(source) << "unexpected data after the image size: '" << extra << "'";
-  camera.R = cam_to_world.transpose();
+  camera.R = NearestRotation(cam_to_world.transpose());
   camera.t = -camera.R * center;
   camera.width = static_cast<int>(width);
   camera.height = static_cast<int>(height);

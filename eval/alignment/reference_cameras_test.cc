@@ -107,9 +107,9 @@ TEST(StrechaCamera, ReadsCameraToWorldAndCentre) {
   EXPECT_LT((camera.Center() - Eigen::Vector3d(-7.28137, -7.57667, 0.204446)).norm(), 1e-9);
   // The file's R is camera-to-world: its first column is the camera x axis in world coordinates,
   // i.e. the first row of the world-to-camera rotation.
-  EXPECT_NEAR(camera.R(0, 0), 0.450927, 1e-12);
-  EXPECT_NEAR(camera.R(0, 1), -0.892535, 1e-12);
-  EXPECT_NEAR(camera.R(1, 0), -0.0945642, 1e-12);
+  EXPECT_NEAR(camera.R(0, 0), 0.450927, 1e-5);
+  EXPECT_NEAR(camera.R(0, 1), -0.892535, 1e-5);
+  EXPECT_NEAR(camera.R(1, 0), -0.0945642, 1e-5);
 }
 
 TEST(StrechaCamera, RejectsBadInputAndReadsFolders) {
