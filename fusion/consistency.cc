@@ -1,0 +1,266 @@
+#include "fusion/consistency.h"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "io/base/check.h"
+
+namespace igev::fusion {
+namespace {
+
+template <typename Derived>
+auto RoundToFloat(const Eigen::MatrixBase<Derived>& m) {
+  return m.template cast<float>().template cast<double>().eval();
+}
+
+}  // namespace
+
+FusionCamera MakeFusionCamera(const io::MvsnetCamera& camera, int camera_width, int camera_height,
+                              int depth_width, int depth_height) {
+  THROW_CHECK(camera_width > 0 && camera_height > 0) << camera_width << "x" << camera_height;
+  THROW_CHECK(depth_width > 0 && depth_height > 0) << depth_width << "x" << depth_height;
+  FusionCamera cam;
+  cam.width = depth_width;
+  cam.height = depth_height;
+  cam.cam_from_world = RoundToFloat(camera.extrinsic);
+  Eigen::Matrix3f K = camera.intrinsic.cast<float>();
+  // float32 array *= Python float: numpy computes in float32 with the scale rounded to float32.
+  const float scale_x = static_cast<float>(static_cast<double>(depth_width) / camera_width);
+  const float scale_y = static_cast<float>(static_cast<double>(depth_height) / camera_height);
+  for (int c = 0; c < 3; ++c) {
+    K(0, c) = K(0, c) * scale_x;
+    K(1, c) = K(1, c) * scale_y;
+  }
+  cam.K = K.cast<double>();
+  THROW_CHECK(std::abs(cam.K.determinant()) > 0) << "singular intrinsic matrix";
+  cam.K_inv = RoundToFloat(cam.K.inverse());
+  Eigen::FullPivLU<Eigen::Matrix4d> lu(cam.cam_from_world);
+  THROW_CHECK(lu.isInvertible()) << "singular extrinsic matrix";
+  cam.world_from_cam = RoundToFloat(lu.inverse());
+  return cam;
+}
+
+PairTransform MakePairTransform(const FusionCamera& ref, const FusionCamera& src) {
+  PairTransform pair;
+  pair.src_from_ref = RoundToFloat(src.cam_from_world * ref.world_from_cam);
+  pair.ref_from_src = RoundToFloat(ref.cam_from_world * src.world_from_cam);
+  return pair;
+}
+
+void ComputePairGeometry(const cv::Mat& ref_depth, const FusionCamera& ref, const cv::Mat& src_depth,
+                         const FusionCamera& src, const PairTransform& pair, int row_begin, int row_end,
+                         PairGeometry* geometry) {
+  THROW_CHECK(ref_depth.type() == CV_32FC1 && src_depth.type() == CV_32FC1);
+  THROW_CHECK(0 <= row_begin && row_begin < row_end && row_end <= ref_depth.rows);
+  const int width = ref_depth.cols;
+  const int rows = row_end - row_begin;
+  const size_t n = static_cast<size_t>(rows) * width;
+  std::vector<double> xs(n), ys(n);
+  cv::Mat map_x(rows, width, CV_32FC1), map_y(rows, width, CV_32FC1);
+  const Eigen::Matrix3d& Ki_r = ref.K_inv;
+  const Eigen::Matrix3d& K_s = src.K;
+  const Eigen::Matrix4d& M = pair.src_from_ref;
+  for (int r = 0; r < rows; ++r) {
+    const int y = row_begin + r;
+    const float* d_row = ref_depth.ptr<float>(y);
+    float* mx = map_x.ptr<float>(r);
+    float* my = map_y.ptr<float>(r);
+    for (int x = 0; x < width; ++x) {
+      const double d = d_row[x];
+      const double p0 = x * d, p1 = y * d, p2 = d;
+      const double a0 = Ki_r(0, 0) * p0 + Ki_r(0, 1) * p1 + Ki_r(0, 2) * p2;
+      const double a1 = Ki_r(1, 0) * p0 + Ki_r(1, 1) * p1 + Ki_r(1, 2) * p2;
+      const double a2 = Ki_r(2, 0) * p0 + Ki_r(2, 1) * p1 + Ki_r(2, 2) * p2;
+      const double b0 = M(0, 0) * a0 + M(0, 1) * a1 + M(0, 2) * a2 + M(0, 3);
+      const double b1 = M(1, 0) * a0 + M(1, 1) * a1 + M(1, 2) * a2 + M(1, 3);
+      const double b2 = M(2, 0) * a0 + M(2, 1) * a1 + M(2, 2) * a2 + M(2, 3);
+      const double k0 = K_s(0, 0) * b0 + K_s(0, 1) * b1 + K_s(0, 2) * b2;
+      const double k1 = K_s(1, 0) * b0 + K_s(1, 1) * b1 + K_s(1, 2) * b2;
+      const double k2 = K_s(2, 0) * b0 + K_s(2, 1) * b1 + K_s(2, 2) * b2;
+      const size_t i = static_cast<size_t>(r) * width + x;
+      xs[i] = k0 / k2;
+      ys[i] = k1 / k2;
+      mx[x] = static_cast<float>(xs[i]);
+      my[x] = static_cast<float>(ys[i]);
+    }
+  }
+  cv::Mat sampled;
+  cv::remap(src_depth, sampled, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+
+  geometry->dist.resize(n);
+  geometry->rel.resize(n);
+  geometry->depth_reproj.resize(n);
+  const Eigen::Matrix3d& Ki_s = src.K_inv;
+  const Eigen::Matrix3d& K_r = ref.K;
+  const Eigen::Matrix4d& N = pair.ref_from_src;
+  for (int r = 0; r < rows; ++r) {
+    const int y = row_begin + r;
+    const float* d_row = ref_depth.ptr<float>(y);
+    const float* s_row = sampled.ptr<float>(r);
+    for (int x = 0; x < width; ++x) {
+      const size_t i = static_cast<size_t>(r) * width + x;
+      const double s = s_row[x];
+      const double q0 = xs[i] * s, q1 = ys[i] * s, q2 = s;
+      const double a0 = Ki_s(0, 0) * q0 + Ki_s(0, 1) * q1 + Ki_s(0, 2) * q2;
+      const double a1 = Ki_s(1, 0) * q0 + Ki_s(1, 1) * q1 + Ki_s(1, 2) * q2;
+      const double a2 = Ki_s(2, 0) * q0 + Ki_s(2, 1) * q1 + Ki_s(2, 2) * q2;
+      const double b0 = N(0, 0) * a0 + N(0, 1) * a1 + N(0, 2) * a2 + N(0, 3);
+      const double b1 = N(1, 0) * a0 + N(1, 1) * a1 + N(1, 2) * a2 + N(1, 3);
+      const double b2 = N(2, 0) * a0 + N(2, 1) * a1 + N(2, 2) * a2 + N(2, 3);
+      const double k0 = K_r(0, 0) * b0 + K_r(0, 1) * b1 + K_r(0, 2) * b2;
+      const double k1 = K_r(1, 0) * b0 + K_r(1, 1) * b1 + K_r(1, 2) * b2;
+      const double k2 = K_r(2, 0) * b0 + K_r(2, 1) * b1 + K_r(2, 2) * b2;
+      const float depth_reproj = static_cast<float>(b2);
+      const float x_reproj = static_cast<float>(k0 / (k2 + 1e-6));
+      const float y_reproj = static_cast<float>(k1 / (k2 + 1e-6));
+      const double dx = static_cast<double>(x_reproj) - x;
+      const double dy = static_cast<double>(y_reproj) - y;
+      geometry->dist[i] = std::sqrt(dx * dx + dy * dy);
+      const float d_ref = d_row[x];
+      geometry->rel[i] = std::fabs(depth_reproj - d_ref) / d_ref;
+      geometry->depth_reproj[i] = depth_reproj;
+    }
+  }
+}
+
+DynamicThresholds MakeDynamicThresholds(double log_scale) {
+  DynamicThresholds t;
+  // Python: `10 ** thre * 4` and `10 ** thre * 1300`, then `i / thre1`.
+  const double p = std::pow(10.0, log_scale);
+  const double thre1 = p * 4;
+  const double thre2 = p * 1300;
+  for (int i = kDynamicMinLevel; i <= kDynamicMaxLevel; ++i) {
+    t.pixel[i] = i / thre1;
+    t.depth[i] = static_cast<float>(i / thre2);
+  }
+  return t;
+}
+
+bool DynamicKeep(const int* min_level_per_source, int num_sources) {
+  int count_at_level[kDynamicMaxLevel + 2] = {};
+  for (int s = 0; s < num_sources; ++s) {
+    const int level = min_level_per_source[s];
+    THROW_CHECK(level >= kDynamicMinLevel && level <= kDynamicMaxLevel + 1) << level;
+    if (level <= kDynamicMaxLevel) ++count_at_level[level];
+  }
+  // count_i = number of sources passing level i = those whose smallest passing level is <= i.
+  int count = 0;
+  const int top = std::min(num_sources, kDynamicMaxLevel);
+  for (int i = kDynamicMinLevel; i <= top; ++i) {
+    count += count_at_level[i];
+    if (count >= i) return true;
+  }
+  return false;
+}
+
+DynamicGrid::DynamicGrid(double lo, double hi, int rounds) : steps_(1 << rounds), lo_(lo), hi_(hi) {
+  THROW_CHECK(rounds >= 1 && rounds <= 16) << rounds;
+  THROW_CHECK_LT(lo, hi);
+  values_.assign(steps_, 0.0);
+  Fill(lo, hi, 0, steps_);
+  for (int i = kDynamicMinLevel; i <= kDynamicMaxLevel; ++i) {
+    pixel_[i].assign(steps_, 0.0);
+    depth_[i].assign(steps_, 0.0f);
+  }
+  for (int k = 1; k < steps_; ++k) {
+    const DynamicThresholds t = MakeDynamicThresholds(values_[k]);
+    for (int i = kDynamicMinLevel; i <= kDynamicMaxLevel; ++i) {
+      pixel_[i][k] = t.pixel[i];
+      depth_[i][k] = t.depth[i];
+      if (k > 1) {
+        // The exactness of the one-pass search rests on this monotonicity.
+        THROW_CHECK(values_[k] > values_[k - 1] && pixel_[i][k] <= pixel_[i][k - 1] &&
+                    depth_[i][k] <= depth_[i][k - 1]);
+      }
+    }
+  }
+}
+
+void DynamicGrid::Fill(double l, double r, int kl, int kr) {
+  if (kr - kl < 2) return;
+  const int k = (kl + kr) / 2;
+  const double t = (l + r) / 2;  // as filter_depth: thre = (thre_left + thre_right) / 2
+  values_[k] = t;
+  Fill(l, t, kl, k);
+  Fill(t, r, k, kr);
+}
+
+namespace {
+
+// Largest k in [1, steps-1] with value < thresholds[k] (thresholds non-increasing in k), else 0.
+// `guess` (from logarithms) only decides where the exact search starts.
+template <typename T>
+int LargestBelow(const std::vector<T>& thresholds, T value, double guess, int steps) {
+  if (!(value < thresholds[1])) return 0;
+  if (value < thresholds[steps - 1]) return steps - 1;
+  int k = 1;
+  if (!std::isnan(guess)) {
+    k = static_cast<int>(std::clamp(std::ceil(guess) - 1.0, 1.0, static_cast<double>(steps - 2)));
+  }
+  while (!(value < thresholds[k])) --k;
+  while (value < thresholds[k + 1]) ++k;
+  return k;
+}
+
+}  // namespace
+
+void DynamicGrid::PassGrid(double dist, float rel, int out[11]) const {
+  // Level i passes at t iff (about) t < log10(i / (4 dist)) and t < log10(i / (1300 rel)).
+  static const double kLog10Level[11] = {0, 0, std::log10(2.0), std::log10(3.0), std::log10(4.0),
+                                         std::log10(5.0), std::log10(6.0), std::log10(7.0),
+                                         std::log10(8.0), std::log10(9.0), 1.0};
+  const double to_k = steps_ / (hi_ - lo_);
+  const double log_pixel = std::log10(4.0 * dist);
+  const double log_depth = std::log10(1300.0 * static_cast<double>(rel));
+  for (int i = kDynamicMinLevel; i <= kDynamicMaxLevel; ++i) {
+    const int ka = LargestBelow(pixel_[i], dist, (kLog10Level[i] - log_pixel - lo_) * to_k, steps_);
+    if (ka == 0) {
+      out[i] = 0;
+      continue;
+    }
+    const int kb = LargestBelow(depth_[i], rel, (kLog10Level[i] - log_depth - lo_) * to_k, steps_);
+    out[i] = std::min(ka, kb);
+  }
+}
+
+int DynamicGrid::KeepGrid(const int (*per_source)[11], int num_sources) {
+  // Kept at k iff for some level i <= num_sources at least i sources pass level i at k, i.e. the i-th
+  // largest per-source value at level i is >= k.
+  int best = 0;
+  const int top = std::min(num_sources, kDynamicMaxLevel);
+  int values[kDynamicMaxSources];
+  for (int i = kDynamicMinLevel; i <= top; ++i) {
+    for (int s = 0; s < num_sources; ++s) values[s] = per_source[s][i];
+    std::nth_element(values, values + (i - 1), values + num_sources, [](int a, int b) { return a > b; });
+    best = std::max(best, values[i - 1]);
+  }
+  return best;
+}
+
+double NumpyPairwiseSum(const double* a, size_t n) {
+  constexpr size_t kBlock = 128;  // PW_BLOCKSIZE in numpy/core/src/umath/loops_utils.h.src
+  if (n < 8) {
+    double res = 0.;
+    for (size_t i = 0; i < n; ++i) res += a[i];
+    return res;
+  }
+  if (n <= kBlock) {
+    double r[8];
+    for (int j = 0; j < 8; ++j) r[j] = a[j];
+    size_t i = 8;
+    for (; i < n - (n % 8); i += 8) {
+      for (int j = 0; j < 8; ++j) r[j] += a[i + j];
+    }
+    double res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+    for (; i < n; ++i) res += a[i];
+    return res;
+  }
+  size_t n2 = n / 2;
+  n2 -= n2 % 8;
+  return NumpyPairwiseSum(a, n2) + NumpyPairwiseSum(a + n2, n - n2);
+}
+
+}  // namespace igev::fusion

@@ -1,0 +1,163 @@
+// Depth-map fusion into a coloured point cloud with normals (no LibTorch).
+//
+// Two filters, both on the same reprojection test (fusion/consistency.h): every reference pixel is
+// back-projected with its depth, projected into each source view, the source depth is sampled there
+// (bilinear, like cv2.remap) and the point is brought back into the reference view; the test looks at
+// the pixel distance and the relative depth difference of that round trip.
+//  * kDynamic: IGEV-MVS evaluate_mvs.py `filter_depth`, reproduced exactly: graded levels
+//    i = 2..10 with tolerances i / (4·10^t) px and i / (1300·10^t) relative; a pixel is kept when,
+//    for some i, at least i sources pass level i; one global t per scene found by a 10-round binary
+//    search on [-2, 2] so that the mean kept ratio over the views is about 0.25 (>= 0.25 -> stricter).
+//    Depth = mean of the reference depth and the reprojected depths passing level 10; colour = the
+//    reference pixel. The authors' thresholds geo_pixel_thres / geo_depth_thres / photo_thres /
+//    geo_mask_thres are parsed but unused by that script.
+//  * kFixed: MVSNet / IterMVS / PatchmatchNet eval.py: a source is consistent when the distance is
+//    < geo_pixel_thres and the relative depth error < geo_depth_thres; a pixel is kept when at least
+//    geo_mask_thres sources are consistent and (if the view has a confidence map) its confidence is
+//    > photo_thres. Depth = mean over the reference and the consistent sources.
+//
+// Memory: depth maps are read through an LRU cache (ViewCache) bounded by count and bytes, so a scene
+// of hundreds of views holds only the cache plus one reference view and its <= 10 sources. Cameras
+// (a few hundred bytes each) are all kept. The output cloud itself is held until it is written.
+//
+// The dynamic search and its cost (DynamicSearch): the authors recompute every reprojection in each
+// of the 10 rounds. Because every threshold decreases monotonically in t and the search only visits
+// the 1023 dyadic values t = -2 + k/256, one pass can record, per pixel, the largest k at which it is
+// kept (a 1024-bin histogram per view: 4 KiB, independent of the image size). The 10 rounds are then
+// replayed on the histograms with the same float comparisons, and a second pass writes the outputs
+// at the final t: 2 passes over the reprojections instead of 10, with identical results (the output
+// pass re-checks each view's count against the histogram). kRecompute runs the authors' literal 10
+// passes (kept for verification and timing; fusion/fusion_dtu_test.cc compares the two).
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fusion/fusion_input.h"
+#include "fusion/view_cache.h"
+#include "io/point_cloud.h"
+
+namespace igev::fusion {
+
+enum class FusionMode {
+  kDynamic,  // IGEV-MVS evaluate_mvs.py filter_depth (the default: what reproduces the paper's DTU numbers)
+  kFixed,    // MVSNet / IterMVS / PatchmatchNet fixed thresholds
+};
+
+enum class DynamicSearch {
+  kOnePass,    // histogram of per-pixel critical t, then one output pass (identical result, ~5x faster)
+  kRecompute,  // the authors' 10 full passes
+};
+
+struct FusionOptions {
+  FusionMode mode = FusionMode::kDynamic;
+
+  // ---- dynamic mode (evaluate_mvs.py filter_depth) ----
+  // Mean kept-pixel ratio the search aims at: `if np.mean(geo_mask_all) >= 0.25: thre_left = thre`.
+  double dynamic_target_ratio = 0.25;
+  // Binary-search rounds (`tot_iter = 10`); only the last round writes outputs. 1..16.
+  int dynamic_rounds = 10;
+  // Search interval of t = log10 of the threshold scale (`thre_left = -2`, `thre_right = 2`).
+  double dynamic_log_scale_min = -2.0;
+  double dynamic_log_scale_max = 2.0;
+  DynamicSearch dynamic_search = DynamicSearch::kOnePass;
+  // If set, skip the search and filter at this t (one pass).
+  std::optional<double> dynamic_log_scale;
+
+  // ---- fixed mode (IterMVS eval.py; the IGEV evaluate_mvs.py flags have the same defaults) ----
+  // Maximum round-trip reprojection error in pixels (`--geo_pixel_thres 1`).
+  double geo_pixel_thres = 1.0;
+  // Maximum relative depth difference |d_reproj - d| / d (`--geo_depth_thres 0.01`).
+  double geo_depth_thres = 0.01;
+  // Minimum number of consistent source views. Per dataset in IterMVS / evaluate_mvs.py:
+  // DTU 4, Tanks and Temples 5-6 (per scene), ETH3D 1-2, custom 3 (the default here); PatchmatchNet
+  // uses 3 (DTU), 2 (ETH3D), 5 (T&T, custom).
+  int geo_mask_thres = 3;
+  // Confidence must be > photo_thres where a view has a confidence map (`--photo_thres 0.3`;
+  // PatchmatchNet: 0.8 DTU, 0.6 ETH3D, 0.8 T&T, 0.5 custom). Views without one skip this test.
+  double photo_thres = 0.3;
+
+  // ---- common ----
+  // Sources used per reference view, in pair order. The dynamic filter is defined for at most 10
+  // (the authors' code crashes beyond); longer lists are cut to the first max_source_views with a
+  // warning. 1..10.
+  int max_source_views = 10;
+  // A view whose depth map, image or camera is missing or corrupt is skipped with a warning naming
+  // the file (and dropped from other views' sources). false: throw instead.
+  bool skip_bad_views = true;
+  // LRU cache of depth (and confidence) maps: at most this many views and bytes.
+  int max_cached_views = 32;
+  int64_t max_cache_bytes = int64_t{2} << 30;
+  // Worker threads over row blocks of a reference view (<= 0: all cores).
+  int num_threads = 0;
+  // Rows per block of work (memory per block ~ rows * width * sources * 16 bytes).
+  int block_rows = 32;
+  // Normals from the fused depth map of each reference view: cross product of the central differences
+  // of the back-projected neighbours that are also kept (one-sided at mask borders), oriented towards
+  // the reference camera. A neighbour whose depth differs by more than this fraction is not used;
+  // without usable neighbours the normal is the direction to the camera.
+  bool estimate_normals = true;
+  double normal_max_depth_jump = 0.05;
+
+  bool Check() const;
+  void Print() const;
+};
+
+struct ViewFusionStats {
+  int id = -1;
+  std::string name;
+  int width = 0;   // depth-map size
+  int height = 0;
+  int num_sources = 0;  // sources actually used
+  int64_t kept = 0;     // kept pixels = points contributed
+  double kept_ratio = 0;
+  bool fused = false;   // false: skipped (see `skipped`), or not a reference (no sources)
+  std::string skipped;  // why, when skipped
+};
+
+struct SearchRound {
+  double log_scale = 0;        // t of the round
+  double mean_kept_ratio = 0;  // over the reference views
+};
+
+struct FusionSummary {
+  std::string mode;                  // "dynamic" or "fixed"
+  std::string dynamic_search;        // "one_pass", "recompute" or "given"
+  double log_scale = std::numeric_limits<double>::quiet_NaN();  // final t (dynamic)
+  std::vector<SearchRound> rounds;
+  std::vector<ViewFusionStats> views;  // one per input view, input order
+  int num_reference_views = 0;
+  int64_t num_points = 0;
+  double mean_kept_ratio = 0;
+  double seconds = 0;
+  int passes = 0;  // full passes over the reprojections
+  ViewCacheStats cache;
+};
+
+struct FusionResult {
+  io::PointCloud cloud;
+  FusionSummary summary;
+};
+
+// Fuses the views. Points come view by view (input order), pixels row-major, as the authors' PLY.
+// If mask_dir is non-empty, writes <mask_dir>/<name>_geo.png and <name>_final.png (0/255, atomic)
+// per reference view. Throws igev::Error on invalid options and DataError on bad input that cannot
+// be skipped (e.g. no usable reference view).
+FusionResult FuseDepthMaps(const FusionInput& input, const FusionOptions& options,
+                           const std::string& mask_dir = "");
+
+// JSON: options, chosen t, rounds, per-view kept counts, totals, cache statistics (atomic write).
+void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summary, const FusionOptions& options);
+
+// Fuses and writes <output_dir>/fused.ply (or `ply_path` if given; binary PLY with x y z, normals,
+// RGB), <output_dir>/mask/ and <output_dir>/fusion_summary.json.
+FusionSummary RunFusion(const FusionInput& input, const FusionOptions& options, const std::string& output_dir,
+                        const std::string& ply_path = "");
+
+const char* FusionModeName(FusionMode mode);
+FusionMode ParseFusionMode(const std::string& name);  // "dynamic" | "fixed"
+
+}  // namespace igev::fusion

@@ -1,0 +1,59 @@
+// Surface meshing of a fused point cloud: screened Poisson reconstruction (Kazhdan & Hoppe 2013,
+// through Open3D's TriangleMesh::CreateFromPointCloudPoisson) followed by density-based trimming,
+// which is how COLMAP's poisson_mesher (PoissonRecon --trim) and Open3D's tutorial remove the
+// surface Poisson invents where there are no samples.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+#include "io/point_cloud.h"
+
+namespace igev::fusion {
+
+struct MeshingOptions {
+  // Octree depth of the Poisson solve (Open3D default 8; COLMAP's poisson_mesher uses 13). The finest
+  // cell is about (bounding cube / 2^depth); memory and time grow ~4x per level. 1..16.
+  int depth = 9;
+  // Ratio of the reconstruction cube to the samples' bounding cube (Open3D / PoissonRecon default 1.1).
+  double scale = 1.1;
+  // Open3D / PoissonRecon --linearFit (default off): linear instead of constant iso-value fitting.
+  bool linear_fit = false;
+  // Density trimming: vertices whose Poisson density (how many samples support the octree node the
+  // vertex comes from; Open3D returns it per vertex) is below this quantile of all vertex densities
+  // are removed with their triangles. 0 = off; Open3D's tutorial uses 0.01. Raise it (0.1..0.2) for
+  // open scenes such as DTU, where Poisson closes the surface far from the data. [0, 1).
+  double density_quantile = 0.05;
+  // Also removes vertices outside the input points' bounding box enlarged by this fraction of its
+  // diagonal (< 0 = off).
+  double crop_margin = 0.02;
+  // Points without normals get normals from their normal_neighbors nearest neighbours (Open3D
+  // EstimateNormals), oriented consistently over a tangent-plane graph. Fusion output has normals.
+  int normal_neighbors = 30;
+  // Threads for the Poisson solve (<= 0: all cores).
+  int num_threads = 0;
+
+  bool Check() const;
+};
+
+struct MeshingStats {
+  size_t input_points = 0;
+  size_t poisson_vertices = 0;   // before trimming
+  size_t poisson_triangles = 0;
+  size_t vertices = 0;           // after trimming
+  size_t triangles = 0;
+  double density_threshold = 0;  // densities below were trimmed
+  double seconds = 0;
+};
+
+// Throws igev::Error on invalid options or an empty cloud. Vertex colours are interpolated from the
+// points' colours when the cloud has them; vertex normals are recomputed from the triangles.
+io::TriangleMesh MeshPointCloud(const io::PointCloud& cloud, const MeshingOptions& options,
+                                MeshingStats* stats = nullptr);
+
+// Reads a PLY point cloud, meshes it and writes the mesh as PLY (binary) and, if obj_path is
+// non-empty, as OBJ (both atomic).
+MeshingStats RunMeshing(const std::string& input_ply, const std::string& output_ply, const std::string& obj_path,
+                        const MeshingOptions& options);
+
+}  // namespace igev::fusion
