@@ -1,0 +1,297 @@
+#include "eval/dtu_eval.h"
+
+#include <algorithm>
+#include <cfenv>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <random>
+
+#include "eval/point_search.h"
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/logging.h"
+#include "io/base/progress.h"
+#include "io/point_cloud.h"
+
+namespace igev::eval {
+namespace {
+
+std::string Format(const char* pattern, int value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), pattern, value);
+  return buffer;
+}
+
+std::vector<Eigen::Vector3d> ToDouble(const std::vector<Eigen::Vector3f>& points) {
+  std::vector<Eigen::Vector3d> out(points.size());
+  for (size_t i = 0; i < points.size(); ++i) out[i] = points[i].cast<double>();
+  return out;
+}
+
+// numpy's mean sums pairwise; a long double accumulator agrees to ~1e-16 relative.
+double Mean(const std::vector<double>& values) {
+  long double sum = 0;
+  for (double v : values) sum += v;
+  return static_cast<double>(sum / static_cast<long double>(values.size()));
+}
+
+// np.median: the middle value, or the mean of the two middle values.
+double Median(std::vector<double> values) {
+  const size_t n = values.size();
+  const size_t mid = n / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  const double upper = values[mid];
+  if (n % 2 == 1) return upper;
+  const double lower = *std::max_element(values.begin(), values.begin() + mid);
+  return (lower + upper) / 2;
+}
+
+// Fisher-Yates with a seeded 64-bit Mersenne Twister (deterministic across platforms, unlike
+// std::shuffle, whose use of the engine is implementation-defined).
+void ShuffleWithSeed(std::vector<Eigen::Vector3d>* points, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  for (size_t i = points->size(); i > 1; --i) {
+    const size_t j = static_cast<size_t>(rng() % i);
+    std::swap((*points)[i - 1], (*points)[j]);
+  }
+}
+
+}  // namespace
+
+std::string DtuEvalModeName(DtuEvalMode mode) { return mode == DtuEvalMode::kMesh ? "mesh" : "pcd"; }
+
+DtuEvalMode ParseDtuEvalMode(const std::string& name) {
+  if (name == "pcd") return DtuEvalMode::kPcd;
+  if (name == "mesh") return DtuEvalMode::kMesh;
+  THROW_CHECK(false) << "unknown DTU evaluation mode '" << name << "' (expected pcd or mesh)";
+  return DtuEvalMode::kPcd;
+}
+
+bool DtuEvalOptions::Check() const {
+  THROW_CHECK(std::isfinite(downsample_density) && downsample_density > 0) << downsample_density;
+  THROW_CHECK(std::isfinite(patch_size) && patch_size >= 0) << patch_size;
+  THROW_CHECK(std::isfinite(max_dist) && max_dist > 0) << max_dist;
+  THROW_CHECK(std::isfinite(visualize_threshold) && visualize_threshold > 0) << visualize_threshold;
+  THROW_CHECK_GE(num_threads, 1);
+  return true;
+}
+
+void DtuEvalOptions::Print() const {
+  LOG_INFO << "DTU evaluation options: mode=" << DtuEvalModeName(mode)
+           << " downsample_density=" << downsample_density << " patch_size=" << patch_size
+           << " max_dist=" << max_dist << " visualize_threshold=" << visualize_threshold
+           << " order=" << (shuffle_seed < 0 ? std::string("input") : "shuffled(seed " + std::to_string(shuffle_seed) + ")")
+           << " threads=" << num_threads;
+}
+
+std::string DtuStlPath(const std::string& gt_dir, int scan) {
+  return JoinPath(gt_dir, Format("Points/stl/stl%03d_total.ply", scan));
+}
+std::string DtuObsMaskPath(const std::string& gt_dir, int scan) {
+  return JoinPath(gt_dir, Format("ObsMask/ObsMask%d_10.mat", scan));
+}
+std::string DtuPlanePath(const std::string& gt_dir, int scan) {
+  return JoinPath(gt_dir, Format("ObsMask/Plane%d.mat", scan));
+}
+
+DtuGroundTruth ReadDtuGroundTruth(const std::string& gt_dir, int scan) {
+  DtuGroundTruth gt;
+  gt.scan = scan;
+  gt.obs_mask = ReadDtuObsMask(DtuObsMaskPath(gt_dir, scan));
+  gt.plane = ReadDtuPlane(DtuPlanePath(gt_dir, scan));
+  gt.stl_points = ToDouble(io::ReadPointCloudPly(DtuStlPath(gt_dir, scan)).points);
+  return gt;
+}
+
+std::vector<Eigen::Vector3d> SampleMeshDtu(const io::TriangleMesh& mesh, double density) {
+  THROW_CHECK(std::isfinite(density) && density > 0) << density;
+  std::vector<Eigen::Vector3d> points = ToDouble(mesh.vertices);
+  const int64_t num_vertices = static_cast<int64_t>(mesh.vertices.size());
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    THROW_CHECK(t.minCoeff() >= 0 && t.maxCoeff() < num_vertices) << "triangle index out of range";
+    const Eigen::Vector3d v0 = points[t[0]];
+    const Eigen::Vector3d e1 = points[t[1]] - v0;
+    const Eigen::Vector3d e2 = points[t[2]] - v0;
+    const double l1 = std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+    const double l2 = std::sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+    // numpy.cross's component formulas.
+    const Eigen::Vector3d cross(e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                                e1[0] * e2[1] - e1[1] * e2[0]);
+    const double area2 = std::sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]);
+    if (!(area2 > 0)) continue;
+    const double thr = density * std::sqrt(l1 * l2 / area2);
+    const double n1 = std::floor(l1 / thr);
+    const double n2 = std::floor(l2 / thr);
+    // (i + 0.5) / n >= 1 for every i when n == 0, so such triangles add nothing (the port divides
+    // by max(n, 1e-7) with the same effect).
+    if (n1 < 1 || n2 < 1) continue;
+    for (double i = 0; i <= n1; ++i) {
+      const double a = (i + 0.5) / n1;
+      for (double j = 0; j <= n2; ++j) {
+        const double b = (j + 0.5) / n2;
+        if (!(a + b < 1)) break;  // b grows with j
+        points.emplace_back(e1[0] * a + e2[0] * b + v0[0], e1[1] * a + e2[1] * b + v0[1],
+                            e1[2] * a + e2[2] * b + v0[2]);
+      }
+    }
+  }
+  return points;
+}
+
+std::vector<Eigen::Vector3d> ReadDtuPrediction(const std::string& path, const DtuEvalOptions& options) {
+  if (options.mode == DtuEvalMode::kPcd) return ToDouble(io::ReadPointCloudPly(path).points);
+  const io::TriangleMesh mesh = io::ReadTriangleMeshPly(path);
+  if (mesh.triangles.empty()) {
+    THROW_DATA_ERROR(path) << "mesh mode needs triangles, the file has only vertices (use mode pcd)";
+  }
+  return SampleMeshDtu(mesh, options.downsample_density);
+}
+
+std::array<uint8_t, 3> DtuErrorColor(double dist, double visualize_threshold, double max_dist) {
+  auto to_byte = [](double c) { return static_cast<uint8_t>(std::round(std::clamp(c, 0.0, 1.0) * 255.0)); };
+  if (dist < 0) return {0, 0, 255};
+  if (dist >= max_dist) return {0, 255, 0};
+  const double alpha = std::min(dist, visualize_threshold) / visualize_threshold;
+  // R * alpha + W * (1 - alpha)
+  return {to_byte(alpha + (1 - alpha)), to_byte(1 - alpha), to_byte(1 - alpha)};
+}
+
+DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const DtuGroundTruth& gt,
+                                 const DtuEvalOptions& options, const std::string& source,
+                                 DtuEvalDetails* details) {
+  options.Check();
+  const std::string scan_name = "scan " + std::to_string(gt.scan);
+  if (prediction.empty()) THROW_DATA_ERROR(source) << "the prediction has no points";
+  for (size_t i = 0; i < prediction.size(); ++i) {
+    if (!prediction[i].allFinite()) {
+      THROW_DATA_ERROR(source) << "non-finite prediction point " << i << ": " << prediction[i].transpose();
+    }
+  }
+  THROW_CHECK(!gt.stl_points.empty()) << scan_name << ": no STL points";
+  const DtuObsMask& obs = gt.obs_mask;
+  THROW_CHECK_EQ(obs.mask.size(), static_cast<size_t>(obs.dims.cast<int64_t>().prod())) << scan_name;
+
+  DtuScanMetrics m;
+  m.n_input = prediction.size();
+  m.n_gt = gt.stl_points.size();
+  Timer timer;
+
+  // 1. Radius thinning.
+  if (options.shuffle_seed >= 0) ShuffleWithSeed(&prediction, static_cast<uint64_t>(options.shuffle_seed));
+  std::vector<Eigen::Vector3d> down;
+  {
+    const std::vector<uint32_t> kept =
+        GreedyRadiusThinning(prediction, options.downsample_density, options.num_threads);
+    down.resize(kept.size());
+    for (size_t k = 0; k < kept.size(); ++k) down[k] = prediction[kept[k]];
+  }
+  std::vector<Eigen::Vector3d>().swap(prediction);
+  m.n_down = down.size();
+  LOG_INFO << scan_name << ": thinned " << m.n_input << " -> " << m.n_down << " points (radius "
+           << options.downsample_density << ") in " << FormatDuration(timer.ElapsedSeconds());
+  timer.Restart();
+
+  // 2./3. Box and observation mask. The port casts BB to float32 and subtracts/adds the (float)
+  // patch in float32 before comparing with the float64 points.
+  Eigen::Vector3d box_lo, box_hi, bb_min;
+  for (int c = 0; c < 3; ++c) {
+    const float bb_lo_f = static_cast<float>(obs.bb_min[c]);
+    const float bb_hi_f = static_cast<float>(obs.bb_max[c]);
+    const float patch_f = static_cast<float>(options.patch_size);
+    box_lo[c] = static_cast<double>(bb_lo_f - patch_f);
+    box_hi[c] = static_cast<double>(bb_hi_f + patch_f * 2.0f);
+    bb_min[c] = static_cast<double>(bb_lo_f);
+  }
+  std::vector<Eigen::Vector3d> in_box, in_obs;
+  std::vector<uint32_t> in_obs_down_index;  // position of each in-obs point among the down points
+  const int saved_rounding = std::fegetround();
+  std::fesetround(FE_TONEAREST);  // np.around rounds half to even
+  for (size_t k = 0; k < down.size(); ++k) {
+    const Eigen::Vector3d& x = down[k];
+    if (!((x.array() >= box_lo.array()).all() && (x.array() < box_hi.array()).all())) continue;
+    in_box.push_back(x);
+    int64_t v[3];
+    for (int c = 0; c < 3; ++c) v[c] = static_cast<int64_t>(std::nearbyint((x[c] - bb_min[c]) / obs.res));
+    if (obs.At(v[0], v[1], v[2])) {
+      in_obs.push_back(x);
+      in_obs_down_index.push_back(static_cast<uint32_t>(k));
+    }
+  }
+  std::fesetround(saved_rounding);
+  m.n_in_bb = in_box.size();
+  m.n_in_obs = in_obs.size();
+  LOG_INFO << scan_name << ": " << m.n_in_bb << " points in the box, " << m.n_in_obs
+           << " in the observation mask";
+  if (in_obs.empty()) {
+    THROW_DATA_ERROR(source) << "no prediction point falls inside the observation mask of " << scan_name
+                             << " (is the cloud in DTU world coordinates, mm?)";
+  }
+
+  // 4a. Accuracy: in-obs points to all STL points.
+  std::vector<double> d2s;
+  {
+    NearestNeighborIndex stl_index(gt.stl_points);
+    d2s = stl_index.Distances(in_obs, options.num_threads);
+  }
+  LOG_INFO << scan_name << ": prediction -> STL distances (" << in_obs.size() << " queries, "
+           << m.n_gt << " STL points) in " << FormatDuration(timer.ElapsedSeconds());
+  timer.Restart();
+
+  // 4b. Completeness: above-plane STL points to the in-box points.
+  std::vector<Eigen::Vector3d> stl_above;
+  std::vector<uint32_t> stl_above_index;
+  const Eigen::Vector4d& p = gt.plane;
+  for (size_t i = 0; i < gt.stl_points.size(); ++i) {
+    const Eigen::Vector3d& x = gt.stl_points[i];
+    // Summed left to right as numpy's (P * [X;1]).sum(-1).
+    const double s = p[0] * x[0] + p[1] * x[1] + p[2] * x[2] + p[3];
+    if (s > 0) {
+      stl_above.push_back(x);
+      stl_above_index.push_back(static_cast<uint32_t>(i));
+    }
+  }
+  m.n_gt_above = stl_above.size();
+  THROW_CHECK(!stl_above.empty()) << scan_name << ": no STL point lies above the plane";
+  std::vector<double> s2d;
+  {
+    NearestNeighborIndex box_index(in_box);
+    s2d = box_index.Distances(stl_above, options.num_threads);
+  }
+  LOG_INFO << scan_name << ": STL -> prediction distances (" << stl_above.size() << " queries, "
+           << in_box.size() << " points) in " << FormatDuration(timer.ElapsedSeconds());
+
+  // Means and medians over distances < max_dist (dropped, not clamped).
+  auto select = [&](const std::vector<double>& d) {
+    std::vector<double> kept;
+    kept.reserve(d.size());
+    for (double v : d) {
+      if (v < options.max_dist) kept.push_back(v);
+    }
+    return kept;
+  };
+  const std::vector<double> acc = select(d2s);
+  const std::vector<double> comp = select(s2d);
+  m.n_acc = acc.size();
+  m.n_comp = comp.size();
+  if (acc.empty() || comp.empty()) {
+    THROW_DATA_ERROR(source) << scan_name << ": every " << (acc.empty() ? "prediction -> STL" : "STL -> prediction")
+                             << " distance is >= max_dist " << options.max_dist << ", the score is undefined";
+  }
+  m.accuracy = Mean(acc);
+  m.completeness = Mean(comp);
+  m.overall = (m.accuracy + m.completeness) / 2;
+  m.accuracy_median = Median(acc);
+  m.completeness_median = Median(comp);
+
+  if (details != nullptr) {
+    details->down_dist.assign(down.size(), -1.0);
+    for (size_t k = 0; k < in_obs_down_index.size(); ++k) details->down_dist[in_obs_down_index[k]] = d2s[k];
+    details->stl_dist.assign(gt.stl_points.size(), -1.0);
+    for (size_t k = 0; k < stl_above_index.size(); ++k) details->stl_dist[stl_above_index[k]] = s2d[k];
+    details->down_points = std::move(down);
+  }
+  return m;
+}
+
+}  // namespace igev::eval

@@ -1,0 +1,328 @@
+#include "eval/mat_reader.h"
+
+#include <matio.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <sstream>
+
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/logging.h"
+
+namespace igev::eval {
+namespace {
+
+// libmatio prints its own diagnostics to stderr by default; route them through our logger so a
+// failing read produces one clear DataError instead of interleaved library noise.
+void MatioLog(int log_level, char* message) {
+  if (log_level & (MATIO_LOG_LEVEL_ERROR | MATIO_LOG_LEVEL_CRITICAL | MATIO_LOG_LEVEL_WARNING)) {
+    LOG_DEBUG << "libmatio: " << message;
+  }
+}
+
+void InitMatioLogging() {
+  static std::once_flag flag;
+  std::call_once(flag, [] { Mat_LogInitFunc("igev", &MatioLog); });
+}
+
+struct MatCloser {
+  void operator()(mat_t* mat) const { Mat_Close(mat); }
+};
+struct MatVarFreer {
+  void operator()(matvar_t* var) const { Mat_VarFree(var); }
+};
+using MatPtr = std::unique_ptr<mat_t, MatCloser>;
+using MatVarPtr = std::unique_ptr<matvar_t, MatVarFreer>;
+
+template <typename T>
+void CopyAsDouble(const void* data, size_t n, std::vector<double>* out) {
+  const T* values = static_cast<const T*>(data);
+  out->resize(n);
+  for (size_t i = 0; i < n; ++i) (*out)[i] = static_cast<double>(values[i]);
+}
+
+std::string ClassName(matio_classes c) {
+  switch (c) {
+    case MAT_C_EMPTY: return "empty";
+    case MAT_C_CELL: return "cell";
+    case MAT_C_STRUCT: return "struct";
+    case MAT_C_OBJECT: return "object";
+    case MAT_C_CHAR: return "char";
+    case MAT_C_SPARSE: return "sparse";
+    case MAT_C_FUNCTION: return "function";
+    case MAT_C_OPAQUE: return "opaque";
+    default: return "numeric";
+  }
+}
+
+std::vector<std::string> ListVariables(mat_t* mat) {
+  std::vector<std::string> names;
+  Mat_Rewind(mat);
+  while (matvar_t* info = Mat_VarReadNextInfo(mat)) {
+    if (info->name != nullptr) names.emplace_back(info->name);
+    Mat_VarFree(info);
+  }
+  return names;
+}
+
+std::string JoinNames(const std::vector<std::string>& names) {
+  if (names.empty()) return "none";
+  std::string joined;
+  for (const std::string& name : names) joined += (joined.empty() ? "" : ", ") + name;
+  return joined;
+}
+
+MatArray ConvertVariable(const matvar_t& var, const std::string& path) {
+  MatArray array;
+  array.name = var.name != nullptr ? var.name : "";
+  if (var.isComplex) THROW_DATA_ERROR(path) << "variable '" << array.name << "' is complex";
+  if (var.rank < 1 || var.dims == nullptr) {
+    THROW_DATA_ERROR(path) << "variable '" << array.name << "' has no dimensions";
+  }
+  array.dims.assign(var.dims, var.dims + var.rank);
+  array.is_logical = var.isLogical != 0;
+  const size_t n = array.numel();
+  if (n > 0 && var.data == nullptr) {
+    THROW_DATA_ERROR(path) << "variable '" << array.name << "' has no data";
+  }
+  switch (var.class_type) {
+    case MAT_C_DOUBLE: CopyAsDouble<double>(var.data, n, &array.data); break;
+    case MAT_C_SINGLE: CopyAsDouble<float>(var.data, n, &array.data); break;
+    case MAT_C_INT8: CopyAsDouble<int8_t>(var.data, n, &array.data); break;
+    case MAT_C_UINT8: CopyAsDouble<uint8_t>(var.data, n, &array.data); break;
+    case MAT_C_INT16: CopyAsDouble<int16_t>(var.data, n, &array.data); break;
+    case MAT_C_UINT16: CopyAsDouble<uint16_t>(var.data, n, &array.data); break;
+    case MAT_C_INT32: CopyAsDouble<int32_t>(var.data, n, &array.data); break;
+    case MAT_C_UINT32: CopyAsDouble<uint32_t>(var.data, n, &array.data); break;
+    case MAT_C_INT64: CopyAsDouble<int64_t>(var.data, n, &array.data); break;
+    case MAT_C_UINT64: CopyAsDouble<uint64_t>(var.data, n, &array.data); break;
+    default:
+      THROW_DATA_ERROR(path) << "variable '" << array.name << "' is a " << ClassName(var.class_type)
+                             << " array, expected a real numeric or logical array";
+  }
+  return array;
+}
+
+// Keeps a temporary copy of a stream's bytes for libmatio, removed on destruction.
+class TempMatFile {
+ public:
+  TempMatFile(std::istream& in, const std::string& source) {
+    std::string pattern = (std::filesystem::temp_directory_path() / "igev_mat_XXXXXX").string();
+    std::vector<char> name(pattern.begin(), pattern.end());
+    name.push_back('\0');
+    const int fd = mkstemp(name.data());
+    THROW_CHECK(fd >= 0) << "cannot create a temporary file for " << source;
+    close(fd);
+    path_ = name.data();
+    std::ofstream out(path_, std::ios::binary);
+    out << in.rdbuf();
+    out.close();
+    if (!out) {
+      std::remove(path_.c_str());
+      THROW_DATA_ERROR(source) << "cannot copy the stream to a temporary file";
+    }
+  }
+  ~TempMatFile() { std::remove(path_.c_str()); }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// Replaces the temporary file name in DataErrors with the stream's source name.
+template <typename Fn>
+auto WithSource(const std::string& source, Fn&& fn) -> decltype(fn()) {
+  try {
+    return fn();
+  } catch (const DataError& e) {
+    const std::string& what = e.what();
+    const std::string prefix = e.source() + ": ";
+    throw DataError(source, what.compare(0, prefix.size(), prefix) == 0 ? what.substr(prefix.size())
+                                                                          : what);
+  }
+}
+
+// Returns the single value of a 1 x 1 array.
+double Scalar(const MatArray& a, const std::string& path) {
+  if (a.numel() != 1) {
+    THROW_DATA_ERROR(path) << "variable '" << a.name << "' must be a scalar, has " << a.numel()
+                           << " elements";
+  }
+  return a.data[0];
+}
+
+void CheckFinite(const MatArray& a, const std::string& path) {
+  for (double v : a.data) {
+    if (!std::isfinite(v)) {
+      THROW_DATA_ERROR(path) << "variable '" << a.name << "' holds a non-finite value";
+    }
+  }
+}
+
+std::string DimsString(const std::vector<size_t>& dims) {
+  std::string s;
+  for (size_t d : dims) s += (s.empty() ? "" : "x") + std::to_string(d);
+  return s;
+}
+
+}  // namespace
+
+size_t MatArray::numel() const {
+  size_t n = 1;
+  for (size_t d : dims) n *= d;
+  return dims.empty() ? 0 : n;
+}
+
+std::vector<MatArray> ReadMatArrays(const std::string& path, const std::vector<std::string>& names) {
+  InitMatioLogging();
+  if (!FileExists(path)) THROW_DATA_ERROR(path) << "file does not exist";
+  MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
+  if (!mat) {
+    THROW_DATA_ERROR(path) << "cannot open as a MAT file (not MAT v4/v5, or a v7.3/HDF5 file that "
+                           << "libmatio " << MATIO_VERSION_STR << " was built without)";
+  }
+  std::vector<MatArray> arrays;
+  for (const std::string& name : names) {
+    MatVarPtr var(Mat_VarRead(mat.get(), name.c_str()));
+    if (!var) {
+      THROW_DATA_ERROR(path) << "missing variable '" << name
+                             << "' (variables present: " << JoinNames(ListVariables(mat.get()))
+                             << ")";
+    }
+    arrays.push_back(ConvertVariable(*var, path));
+  }
+  return arrays;
+}
+
+std::vector<MatArray> ReadMatArrays(std::istream& in, const std::string& source,
+                                    const std::vector<std::string>& names) {
+  TempMatFile temp(in, source);
+  return WithSource(source, [&] { return ReadMatArrays(temp.path(), names); });
+}
+
+DtuObsMask ReadDtuObsMask(const std::string& path) {
+  const std::vector<MatArray> arrays = ReadMatArrays(path, {"ObsMask", "BB", "Res"});
+  const MatArray& mask = arrays[0];
+  const MatArray& bb = arrays[1];
+  const MatArray& res = arrays[2];
+
+  DtuObsMask obs;
+  // MATLAB drops trailing singleton dimensions, so a mask with d2 == 1 is stored with rank 2.
+  std::vector<size_t> dims = mask.dims;
+  while (dims.size() < 3) dims.push_back(1);
+  for (size_t i = 3; i < dims.size(); ++i) {
+    if (dims[i] != 1) {
+      THROW_DATA_ERROR(path) << "ObsMask must be a 3-D array, has dimensions " << DimsString(mask.dims);
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (dims[i] == 0 || dims[i] > static_cast<size_t>(std::numeric_limits<int>::max())) {
+      THROW_DATA_ERROR(path) << "ObsMask has invalid dimensions " << DimsString(mask.dims);
+    }
+    obs.dims[i] = static_cast<int>(dims[i]);
+  }
+  obs.mask.resize(mask.data.size());
+  for (size_t i = 0; i < mask.data.size(); ++i) {
+    if (std::isnan(mask.data[i])) THROW_DATA_ERROR(path) << "ObsMask holds NaN";
+    obs.mask[i] = mask.data[i] != 0 ? 1 : 0;
+  }
+
+  if (bb.dims.size() != 2 || bb.dims[0] != 2 || bb.dims[1] != 3) {
+    THROW_DATA_ERROR(path) << "BB must be 2x3 (min row, max row), has dimensions "
+                           << DimsString(bb.dims);
+  }
+  CheckFinite(bb, path);
+  for (int c = 0; c < 3; ++c) {
+    obs.bb_min[c] = bb.data[0 + 2 * c];  // column-major: BB(1, c+1)
+    obs.bb_max[c] = bb.data[1 + 2 * c];  // BB(2, c+1)
+  }
+  CheckFinite(res, path);
+  obs.res = Scalar(res, path);
+  if (!(obs.res > 0)) THROW_DATA_ERROR(path) << "Res must be positive, is " << obs.res;
+  return obs;
+}
+
+DtuObsMask ReadDtuObsMask(std::istream& in, const std::string& source) {
+  TempMatFile temp(in, source);
+  return WithSource(source, [&] { return ReadDtuObsMask(temp.path()); });
+}
+
+Eigen::Vector4d ReadDtuPlane(const std::string& path) {
+  const std::vector<MatArray> arrays = ReadMatArrays(path, {"P"});
+  const MatArray& p = arrays[0];
+  if (p.numel() != 4 || p.dims.size() != 2 || (p.dims[0] != 1 && p.dims[1] != 1)) {
+    THROW_DATA_ERROR(path) << "P must be a 4x1 plane, has dimensions " << DimsString(p.dims);
+  }
+  CheckFinite(p, path);
+  return Eigen::Vector4d(p.data[0], p.data[1], p.data[2], p.data[3]);
+}
+
+Eigen::Vector4d ReadDtuPlane(std::istream& in, const std::string& source) {
+  TempMatFile temp(in, source);
+  return WithSource(source, [&] { return ReadDtuPlane(temp.path()); });
+}
+
+void WriteMatFile(const std::string& path, const std::vector<MatWriteVariable>& variables,
+                  bool compress) {
+  InitMatioLogging();
+  WriteFileAtomicallyVia(path, [&](const std::string& tmp_path) {
+    MatPtr mat(Mat_CreateVer(tmp_path.c_str(), nullptr, MAT_FT_MAT5));
+    THROW_CHECK(mat != nullptr) << "cannot create MAT file " << tmp_path;
+    for (const MatWriteVariable& v : variables) {
+      std::vector<size_t> dims = v.dims;
+      size_t n = 1;
+      for (size_t d : dims) n *= d;
+      THROW_CHECK_EQ(n, v.logical ? v.logical_data.size() : v.data.size()) << v.name;
+      // matio does not modify the data when writing; the casts only satisfy its C signature.
+      void* data = v.logical ? static_cast<void*>(const_cast<uint8_t*>(v.logical_data.data()))
+                             : static_cast<void*>(const_cast<double*>(v.data.data()));
+      MatVarPtr var(Mat_VarCreate(v.name.c_str(), v.logical ? MAT_C_UINT8 : MAT_C_DOUBLE,
+                                  v.logical ? MAT_T_UINT8 : MAT_T_DOUBLE,
+                                  static_cast<int>(dims.size()), dims.data(), data,
+                                  MAT_F_DONT_COPY_DATA | (v.logical ? MAT_F_LOGICAL : 0)));
+      THROW_CHECK(var != nullptr) << "cannot create MAT variable " << v.name;
+      THROW_CHECK_EQ(Mat_VarWrite(mat.get(), var.get(),
+                                  compress ? MAT_COMPRESSION_ZLIB : MAT_COMPRESSION_NONE),
+                     0)
+          << "cannot write MAT variable " << v.name << " to " << path;
+    }
+  });
+}
+
+void WriteDtuObsMask(const std::string& path, const DtuObsMask& obs) {
+  MatWriteVariable mask;
+  mask.name = "ObsMask";
+  mask.dims = {static_cast<size_t>(obs.dims[0]), static_cast<size_t>(obs.dims[1]),
+               static_cast<size_t>(obs.dims[2])};
+  mask.logical = true;
+  mask.logical_data = obs.mask;
+  MatWriteVariable bb;
+  bb.name = "BB";
+  bb.dims = {2, 3};
+  bb.data = {obs.bb_min[0], obs.bb_max[0], obs.bb_min[1], obs.bb_max[1], obs.bb_min[2], obs.bb_max[2]};
+  MatWriteVariable res;
+  res.name = "Res";
+  res.dims = {1, 1};
+  res.data = {obs.res};
+  WriteMatFile(path, {mask, bb, res});
+}
+
+void WriteDtuPlane(const std::string& path, const Eigen::Vector4d& plane) {
+  MatWriteVariable p;
+  p.name = "P";
+  p.dims = {4, 1};
+  p.data = {plane[0], plane[1], plane[2], plane[3]};
+  WriteMatFile(path, {p});
+}
+
+}  // namespace igev::eval

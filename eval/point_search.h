@@ -1,0 +1,50 @@
+// Spatial search for the DTU evaluation: greedy radius thinning on a uniform grid and exact
+// nearest-neighbour distances with a nanoflann KD-tree, both parallel where the algorithm allows.
+// nanoflann stays in point_search.cc.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+namespace igev::eval {
+
+// Runs fn(begin, end) over [0, n) in chunks of `chunk` on `num_threads` threads (the calling thread
+// included). Chunks are handed out dynamically; exceptions are rethrown in the caller.
+void ParallelForChunks(size_t n, int num_threads, size_t chunk,
+                       const std::function<void(size_t begin, size_t end)>& fn);
+
+// Greedy radius thinning as DTU's reducePts_haa.m and DTUeval-python do it: the points are visited in
+// index order; each point that is still alive keeps itself and removes every later point within
+// `radius` (squared Euclidean distance <= radius^2, as sklearn's radius_neighbors). Returns the
+// indices of the kept points in increasing order. Exact: neighbours are found on a grid of cells of
+// side ~radius (27 cells per point). Throws igev::Error for a radius that is not positive and finite,
+// or for non-finite points.
+std::vector<uint32_t> GreedyRadiusThinning(const std::vector<Eigen::Vector3d>& points, double radius,
+                                           int num_threads = 2);
+
+// Exact nearest-neighbour search over a fixed reference set (a KD-tree built once). The reference
+// points must outlive the index.
+class NearestNeighborIndex {
+ public:
+  explicit NearestNeighborIndex(const std::vector<Eigen::Vector3d>& reference);
+  ~NearestNeighborIndex();
+  NearestNeighborIndex(const NearestNeighborIndex&) = delete;
+  NearestNeighborIndex& operator=(const NearestNeighborIndex&) = delete;
+
+  size_t size() const;
+  // Euclidean distance from each query to its nearest reference point, computed on `num_threads`
+  // threads. Requires a non-empty reference set.
+  std::vector<double> Distances(const std::vector<Eigen::Vector3d>& queries, int num_threads = 2) const;
+  // Distance and index of the nearest reference point of one query.
+  double Nearest(const Eigen::Vector3d& query, uint32_t* index = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace igev::eval
