@@ -4,6 +4,11 @@ find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 add_library(igev_app_common INTERFACE)
 target_include_directories(igev_app_common INTERFACE ${CLI11_INCLUDE_DIR})
 
-foreach(fragment eval_dtu fuse mesh mvs stereo align synth train bench eval_stereo)
+# Default-model lookup shared by the apps (data/models, or $IGEV_MODEL_DIR).
+igev_add_library(NAME igev_app_util SRCS app_util.h app_util.cc PUBLIC_LINK_LIBS igev_base)
+target_compile_definitions(igev_app_util PRIVATE IGEV_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/data/models")
+target_link_libraries(igev_app_common INTERFACE igev_app_util)
+
+foreach(fragment eval_dtu fuse mesh mvs stereo align synth train bench bench_stereo eval_stereo)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${fragment}.cmake OPTIONAL)
 endforeach()
