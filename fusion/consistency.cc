@@ -43,10 +43,35 @@ FusionCamera MakeFusionCamera(const io::MvsnetCamera& camera, int camera_width, 
   return cam;
 }
 
+namespace {
+
+// np.matmul of two float32 4x4 arrays, computed as numpy does for them: each entry accumulated over k
+// in order, in float32, with a rounding after every multiply and every add (no fused multiply-add;
+// fusion.cmake builds this library with -ffp-contract=off). On the fixture this, and not a
+// double-precision product rounded once, reproduces the authors' cloud bit for bit: the relative pose
+// multiplies depths up to 1.7e11 (the floor towards the horizon), where one float32 ulp of a matrix
+// entry changes the kept set.
+Eigen::Matrix4d Float32Product(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
+  Eigen::Matrix4d c;
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      float acc = 0.0f;
+      for (int k = 0; k < 4; ++k) {
+        volatile float product = static_cast<float>(a(i, k)) * static_cast<float>(b(k, j));
+        acc = acc + product;
+      }
+      c(i, j) = acc;
+    }
+  }
+  return c;
+}
+
+}  // namespace
+
 PairTransform MakePairTransform(const FusionCamera& ref, const FusionCamera& src) {
   PairTransform pair;
-  pair.src_from_ref = RoundToFloat(src.cam_from_world * ref.world_from_cam);
-  pair.ref_from_src = RoundToFloat(ref.cam_from_world * src.world_from_cam);
+  pair.src_from_ref = Float32Product(src.cam_from_world, ref.world_from_cam);
+  pair.ref_from_src = Float32Product(ref.cam_from_world, src.world_from_cam);
   return pair;
 }
 

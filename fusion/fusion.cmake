@@ -10,6 +10,8 @@ igev_add_library(NAME igev_fusion
     meshing.h meshing.cc
   PUBLIC_LINK_LIBS igev_io igev_base Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE_LINK_LIBS Open3D::Open3D nlohmann_json::nlohmann_json)
+# The dynamic filter reproduces numpy's float32 arithmetic exactly (consistency.cc): no FMA contraction.
+target_compile_options(igev_fusion PRIVATE -ffp-contract=off)
 
 igev_add_test(NAME fusion_consistency_test CTEST_NAME fusion/consistency_test SRCS consistency_test.cc
   LINK_LIBS igev_fusion)
