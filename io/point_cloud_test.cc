@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -13,7 +15,6 @@
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
-#include "io/base/progress.h"
 #include "tests/testing.h"
 
 namespace igev::io {
@@ -71,8 +72,8 @@ TEST_P(PointCloudRoundTrip, PathAndStream) {
   const std::string dir = testing::CreateTestDir("ply_roundtrip");
   const std::string path = JoinPath(dir, "cloud.ply");
   WritePointCloudPly(path, cloud, binary);
-  // Binary float is exact; ASCII keeps enough digits for float precision.
-  const float tol = binary ? 0.0f : 1e-5f;
+  // Both are exact: binary stores float32, ASCII the shortest decimal that reads back to the float.
+  const float tol = 0.0f;
   ExpectSameCloud(cloud, ReadPointCloudPly(path), tol);
   std::stringstream buffer;
   WritePointCloudPly(buffer, cloud, binary);
@@ -104,6 +105,68 @@ TEST(PointCloudPly, ReadsFusionFixture) {
   }
   IGEV_SHARED_OR_SKIP(ref, "fixtures/fusion_dtu_layout/fused_reference.ply");
   EXPECT_EQ(ReadPointCloudPly(ref).size(), 40928u);
+}
+
+TEST(PointCloudPly, WritesFloat32LikeColmapFusedPly) {
+  IGEV_SHARED_OR_SKIP(path, "fixtures/dtu_eval/cloud_fused.ply");
+  const PointCloud cloud = ReadPointCloudPly(path);
+  std::stringstream buffer;
+  WritePointCloudPly(buffer, cloud, true);
+  const std::string ours = buffer.str(), theirs = ReadFileText(path);
+  EXPECT_NE(ours.find("property float x\n"), std::string::npos);
+  EXPECT_NE(ours.find("property uchar red\n"), std::string::npos);
+  const std::string end = "end_header\n";
+  // Same record layout, so the data sections are byte-identical.
+  EXPECT_EQ(ours.substr(ours.find(end) + end.size()), theirs.substr(theirs.find(end) + end.size()));
+}
+
+std::string Bytes(const void* data, size_t size) { return std::string(static_cast<const char*>(data), size); }
+
+template <typename T>
+std::string BigEndian(T value) {
+  std::string b = Bytes(&value, sizeof(T));
+  std::reverse(b.begin(), b.end());
+  return b;
+}
+
+TEST(PointCloudPly, ReadsBigEndianDoublesAndSkipsUnknownData) {
+  // Big-endian, double coordinates, an extra int property, float colours in [0, 1], a list property
+  // inside the vertex record and an unknown element after the vertices.
+  std::string ply =
+      "ply\nformat binary_big_endian 1.0\ncomment test\nelement vertex 2\nproperty double x\n"
+      "property int label\nproperty double y\nproperty double z\nproperty float red\nproperty float green\n"
+      "property float blue\nproperty list uchar short extra\nelement edge 1\nproperty int vertex1\n"
+      "property int vertex2\nend_header\n";
+  const double xyz[2][3] = {{1.5, -2.25, 1e3}, {0.1, 0.2, 0.3}};
+  for (int i = 0; i < 2; ++i) {
+    ply += BigEndian(xyz[i][0]) + BigEndian(int32_t{7}) + BigEndian(xyz[i][1]) + BigEndian(xyz[i][2]);
+    ply += BigEndian(1.0f) + BigEndian(0.0f) + BigEndian(0.5f);
+    ply += std::string(1, static_cast<char>(i)) + std::string(2 * i, '\x01');  // list of i shorts
+  }
+  ply += BigEndian(int32_t{0}) + BigEndian(int32_t{1});
+  std::istringstream in(ply);
+  const PointCloud cloud = ReadPointCloudPly(in, "big.ply");
+  ASSERT_EQ(cloud.size(), 2u);
+  EXPECT_EQ(cloud.points[0], Eigen::Vector3f(1.5f, -2.25f, 1000.0f));
+  EXPECT_EQ(cloud.points[1], Eigen::Vector3d(0.1, 0.2, 0.3).cast<float>());
+  ASSERT_TRUE(cloud.HasColors());
+  EXPECT_EQ(cloud.colors[1], (std::array<uint8_t, 3>{255, 0, 128}));
+  EXPECT_FALSE(cloud.HasNormals());
+}
+
+TEST(TriangleMeshPly, QuadsAreFanTriangulated) {
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar uint vertex_index\nend_header\n";
+  const float v[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  ply += Bytes(v, sizeof(v));
+  const uint32_t quad[4] = {0, 1, 2, 3};
+  ply += std::string(1, '\x04') + Bytes(quad, sizeof(quad));
+  std::istringstream in(ply);
+  const TriangleMesh mesh = ReadTriangleMeshPly(in, "quad.ply");
+  ASSERT_EQ(mesh.triangles.size(), 2u);
+  EXPECT_EQ(mesh.triangles[0], Eigen::Vector3i(0, 1, 2));
+  EXPECT_EQ(mesh.triangles[1], Eigen::Vector3i(0, 2, 3));
 }
 
 TEST(PointCloudPly, ReadsAsciiWithOtherPropertyTypes) {
@@ -145,7 +208,25 @@ TEST(PointCloudPly, BadInput) {
       },
       "non-finite");
   std::istringstream garbage("ply\nformat what 1.0\n");
-  ExpectDataError([&] { ReadPointCloudPly(garbage, "stream.ply"); }, "stream.ply");
+  ExpectDataError([&] { ReadPointCloudPly(garbage, "stream.ply"); }, "stream.ply: PLY header line 2");
+  std::istringstream no_end("ply\nformat ascii 1.0\nelement vertex 1\n");
+  ExpectDataError([&] { ReadPointCloudPly(no_end, "s.ply"); }, "end_header");
+  // A huge vertex count in a tiny file is rejected before allocating.
+  std::istringstream huge(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000000\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n0123456789ab");
+  ExpectDataError([&] { ReadPointCloudPly(huge, "huge.ply"); }, "declares 4000000000000 records");
+  std::istringstream no_xyz(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "end_header\n01234567");
+  ExpectDataError([&] { ReadPointCloudPly(no_xyz, "noz.ply"); }, "lacks x, y or z");
+  std::string inf_ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
+  const float inf_xyz[3] = {1, std::numeric_limits<float>::infinity(), 0};
+  inf_ply.append(reinterpret_cast<const char*>(inf_xyz), sizeof(inf_xyz));
+  std::istringstream inf_in(inf_ply);
+  ExpectDataError([&] { ReadPointCloudPly(inf_in, "inf.ply"); }, "non-finite");
   // Attribute arrays of the wrong length are a caller error.
   PointCloud bad = RandomCloud(3, false, false, 1);
   bad.colors.resize(2);
@@ -197,6 +278,18 @@ TEST(TriangleMeshPly, BadInput) {
       },
       "badface.ply");
   ExpectDataError([&] { ReadTriangleMeshPly(JoinPath(dir, "none.ply")); }, "none.ply");
+  // The same bad index in a binary file, and a binary face list cut short.
+  TriangleMesh mesh = Tetrahedron(false, false);
+  std::stringstream good;
+  WriteTriangleMeshPly(good, mesh, true);
+  std::string bytes = good.str();
+  bytes[bytes.size() - 4] = 9;  // last index of the last face -> vertex 9 of 4
+  std::istringstream bad_index(bytes);
+  ExpectDataError([&] { ReadTriangleMeshPly(bad_index, "bin.ply"); }, "references vertex 9");
+  std::istringstream cut(good.str().substr(0, good.str().size() - 5));
+  ExpectDataError([&] { ReadTriangleMeshPly(cut, "cut.ply"); }, "cut.ply: truncated");
+  mesh.triangles.push_back({0, 1, 4});
+  EXPECT_THROW(WriteTriangleMeshPly(JoinPath(dir, "w.ply"), mesh), Error);
 }
 
 TEST(TriangleMeshObj, WritesVerticesColorsAndOneBasedFaces) {
@@ -231,18 +324,21 @@ TEST(TriangleMeshObj, WritesVerticesColorsAndOneBasedFaces) {
   EXPECT_THROW(WriteTriangleMeshObj(JoinPath(dir, "bad.obj"), bad), Error);
 }
 
-// A 2M-point binary cloud must read in well under a second per million points (10M in a few seconds).
+// Reading speed of a 2M-point binary cloud (xyz + rgb, 30 MB). Process CPU time is measured, not
+// wall time, so that a busy CI machine does not fail the test: about 0.2 s here (10M points: 1.0 s,
+// against 3.0 s for Open3D's reader), the bound leaves a wide margin.
 TEST(PointCloudPly, LargeBinaryReadIsFast) {
   const std::string dir = testing::CreateTestDir("ply_large");
   const std::string path = JoinPath(dir, "large.ply");
   const PointCloud cloud = RandomCloud(2000000, false, true, 5);
   WritePointCloudPly(path, cloud, true);
-  Timer timer;
+  const std::clock_t start = std::clock();
   const PointCloud back = ReadPointCloudPly(path);
-  const double seconds = timer.ElapsedSeconds();
-  EXPECT_EQ(back.size(), cloud.size());
+  const double cpu_seconds = static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
+  ASSERT_EQ(back.size(), cloud.size());
   EXPECT_EQ(back.points.back(), cloud.points.back());
-  EXPECT_LT(seconds, 2.0) << "reading 2M points took " << seconds << " s";
+  EXPECT_EQ(back.colors[12345], cloud.colors[12345]);
+  EXPECT_LT(cpu_seconds, 1.0) << "reading 2M points took " << cpu_seconds << " s of CPU";
 }
 
 }  // namespace
