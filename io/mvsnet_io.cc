@@ -208,9 +208,12 @@ std::vector<ViewPair> ReadPairFile(std::istream& in, const std::string& source) 
     ViewPair pair;
     const Token& ref_token = next("a reference view id");
     pair.ref_id = ParseInt(ref_token, source, "the reference view id");
-    if (pair.ref_id < 0 || pair.ref_id >= num_views) {
+    // Ids index the scan's cams/ and images/, not the entries of this file: a pair file may list
+    // a subset of the views (ours does when views without sources are skipped), so only negative
+    // ids are out of range here; CheckPairIds() checks against the number of views.
+    if (pair.ref_id < 0) {
       THROW_DATA_ERROR(source) << "line " << ref_token.line << ": reference view id " << pair.ref_id
-                               << " out of range [0, " << num_views << ")";
+                               << " out of range (negative)";
     }
     if (!ref_ids.insert(pair.ref_id).second) {
       THROW_DATA_ERROR(source) << "line " << ref_token.line << ": reference view " << pair.ref_id
@@ -218,18 +221,22 @@ std::vector<ViewPair> ReadPairFile(std::istream& in, const std::string& source) 
     }
     const Token& count_token = next("a source count");
     const int num_sources = ParseInt(count_token, source, "the number of source views");
-    if (num_sources < 0 || num_sources >= std::max(num_views, 1)) {
+    if (num_sources < 0) {
       THROW_DATA_ERROR(source) << "line " << count_token.line << ": view " << pair.ref_id << " has "
-                               << num_sources << " source views, expected 0.." << num_views - 1;
+                               << num_sources << " source views";
+    }
+    if (static_cast<size_t>(num_sources) > (tokens.size() - pos) / 2) {
+      THROW_DATA_ERROR(source) << "line " << count_token.line << ": truncated: view " << pair.ref_id
+                               << " declares " << num_sources << " source views";
     }
     std::set<int> seen;
     for (int s = 0; s < num_sources; ++s) {
       const Token& id_token = next("a source view id");
       const int id = ParseInt(id_token, source, "a source view id");
       const double score = ParseDouble(next("a source view score"), source, "a source view score");
-      if (id < 0 || id >= num_views) {
+      if (id < 0) {
         THROW_DATA_ERROR(source) << "line " << id_token.line << ": source view id " << id << " of view "
-                                 << pair.ref_id << " out of range [0, " << num_views << ")";
+                                 << pair.ref_id << " out of range (negative)";
       }
       if (id == pair.ref_id) {
         THROW_DATA_ERROR(source) << "line " << id_token.line << ": view " << id << " lists itself as a source";
@@ -247,6 +254,20 @@ std::vector<ViewPair> ReadPairFile(std::istream& in, const std::string& source) 
                              << " declared views (count mismatch?): '" << tokens[pos].text << "'";
   }
   return pairs;
+}
+
+void CheckPairIds(const std::vector<ViewPair>& pairs, int num_views, const std::string& source) {
+  for (const ViewPair& pair : pairs) {
+    if (pair.ref_id < 0 || pair.ref_id >= num_views) {
+      THROW_DATA_ERROR(source) << "reference view id " << pair.ref_id << " out of range [0, " << num_views << ")";
+    }
+    for (const auto& [id, score] : pair.sources) {
+      if (id < 0 || id >= num_views) {
+        THROW_DATA_ERROR(source) << "source view id " << id << " of view " << pair.ref_id << " out of range [0, "
+                                 << num_views << ")";
+      }
+    }
+  }
 }
 
 void WritePairFile(const std::string& path, const std::vector<ViewPair>& pairs) {

@@ -44,6 +44,10 @@ struct ViewPair {
 
 std::vector<ViewPair> ReadPairFile(const std::string& path);
 std::vector<ViewPair> ReadPairFile(std::istream& in, const std::string& source);
+// ReadPairFile checks the structure (counts, finite scores, unique reference ids, no self or
+// repeated sources, non-negative ids). Ids index the scan's views, which the file itself cannot
+// bound: this throws DataError naming `source` if any id is >= num_views.
+void CheckPairIds(const std::vector<ViewPair>& pairs, int num_views, const std::string& source);
 void WritePairFile(const std::string& path, const std::vector<ViewPair>& pairs);
 void WritePairFile(std::ostream& out, const std::vector<ViewPair>& pairs);
 

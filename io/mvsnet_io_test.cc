@@ -133,12 +133,17 @@ TEST(PairFile, ParsesAndRoundTrips) {
 TEST(PairFile, BadInput) {
   ExpectDataError([] { ParsePair("3\n0\n1 1 5\n1\n1 0 5\n"); }, "truncated");       // 2 of 3 views
   ExpectDataError([] { ParsePair("1\n0\n0\n1\n0\n"); }, "count mismatch");          // extra view
-  ExpectDataError([] { ParsePair("2\n0\n1 5 1.0\n1\n1 0 1\n"); }, "out of range");  // source id 5 >= 2
   ExpectDataError([] { ParsePair("2\n0\n1 -1 1.0\n1\n1 0 1\n"); }, "out of range");
+  ExpectDataError([] { ParsePair("2\n-4\n1 1 1.0\n1\n1 0 1\n"); }, "out of range");
+  // Ids index the scan's views: a subset file is structurally fine, CheckPairIds bounds the ids.
+  const std::vector<ViewPair> subset = ParsePair("2\n0\n1 5 1.0\n5\n1 0 1\n");
+  EXPECT_NO_THROW(CheckPairIds(subset, 6, "subset"));
+  ExpectDataError([&] { CheckPairIds(subset, 5, "subset"); }, "source view id 5 of view 0 out of range");
+  ExpectDataError([&] { CheckPairIds(ParsePair("1\n3\n0\n"), 3, "p"); }, "reference view id 3");
   ExpectDataError([] { ParsePair("2\n0\n1 1 nan\n1\n1 0 1\n"); }, "non-finite");
   ExpectDataError([] { ParsePair("2\n0\n1 0 1.0\n1\n1 0 1\n"); }, "itself");
   ExpectDataError([] { ParsePair("2\n0\n1 1 1.0\n0\n1 1 1\n"); }, "twice");
-  ExpectDataError([] { ParsePair("2\n0\n5 1 1.0\n1\n0\n"); }, "source views");  // count > views
+  ExpectDataError([] { ParsePair("2\n0\n5 1 1.0\n1\n0\n"); }, "declares 5 source views");
   ExpectDataError([] { ParsePair("two\n"); }, "expected an integer");
   ExpectDataError([] { ParsePair(""); }, "empty");
   ExpectDataError([] { ParsePair("1000000000\n0\n0\n"); }, "truncated");  // no huge reservation
@@ -148,6 +153,7 @@ TEST(MvsnetLayout, ReadsFixtureScan) {
   IGEV_SHARED_OR_SKIP(scan, "fixtures/fusion_dtu_layout/scan");
   const std::vector<ViewPair> pairs = ReadPairFile(JoinPath(scan, "pair.txt"));
   ASSERT_EQ(pairs.size(), 8u);
+  CheckPairIds(pairs, 8, "pair.txt");
   EXPECT_EQ(pairs[3].ref_id, 3);
   ASSERT_EQ(pairs[3].sources.size(), 4u);
   EXPECT_EQ(pairs[3].sources[0].first, 2);
