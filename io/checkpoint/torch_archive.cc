@@ -56,8 +56,11 @@ struct Archive {
   ZipReader zip;
   std::string prefix;
   int pickle_index = -1;
+  size_t zip_size = 0;
+  mutable size_t copied_bytes = 0;
 
-  Archive(const std::vector<uint8_t>& bytes, const std::string& source) : zip(bytes.data(), bytes.size(), source) {
+  Archive(const std::vector<uint8_t>& bytes, const std::string& source)
+      : zip(bytes.data(), bytes.size(), source), zip_size(bytes.size()) {
     if (!HostIsLittleEndian()) CKPT_DATA_ERROR(source) << "big-endian hosts are not supported";
     // torch.save names the folder after the file; take the data.pkl nearest the root.
     size_t best_depth = std::numeric_limits<size_t>::max();
@@ -101,6 +104,11 @@ struct Archive {
                                    << "'";
       }
       const ZipReader::Span span = zip.EntryData(index);
+      // Storages are copied out; overlapping entries could otherwise multiply the file's size.
+      copied_bytes += span.size;
+      if (copied_bytes > zip_size) {
+        CKPT_DATA_ERROR(source()) << "storage entries overlap (more storage bytes than the file holds)";
+      }
       const size_t element_size = ElementSize(dtype);
       if (static_cast<uint64_t>(numel) > span.size / element_size || numel * element_size != span.size) {
         CKPT_DATA_ERROR(source()) << "storage '" << key << "' should hold " << numel << " " << ScalarTypeName(dtype)

@@ -380,6 +380,9 @@ TEST(TorchArchive, RejectsNonZip) {
   const std::string empty = WriteBytes("empty.pth", {});
   ExpectDataError([&] { ReadStateDict(empty); }, empty, "not a zip");
   ExpectDataError([&] { ReadStateDict(JoinPath(testing::CreateTestDir("x"), "missing.pth")); }, "", "");
+  std::vector<uint8_t> legacy = {0x80, 0x02, 0x8a, 0x0a, 0x6c, 0xfc, 0x9c, 0x46, 0xf9, 0x20, 0x6a, 0xa8, 0x50, 0x19, 0x2e};
+  legacy.resize(64, 0);
+  ExpectDataError([&] { ReadStateDict(legacy, "legacy.pth"); }, "legacy.pth", "legacy (pre-1.6) torch.save format");
   const auto no_pickle = Zip({{"a/version", "3\n"}});
   ExpectDataError([&] { ReadStateDict(no_pickle, "nopkl"); }, "nopkl", "data.pkl");
 }
@@ -474,6 +477,66 @@ TEST(TorchArchive, SurvivesRandomlyCorruptedPickles) {
     }
   }
   EXPECT_GT(errors, 2000);
+}
+
+// The same for corruption anywhere in the archive (headers, directory, data).
+TEST(TorchArchive, SurvivesRandomlyCorruptedArchives) {
+  const std::vector<uint8_t> good = SerializeTensors(SyntheticTensors(), "model", false);
+  std::mt19937 rng(321);
+  int errors = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::vector<uint8_t> bad = good;
+    const int edits = 1 + static_cast<int>(rng() % 3);
+    for (int k = 0; k < edits; ++k) {
+      // Favour the central directory and end records, where the structure lives.
+      const size_t at = (rng() % 2) ? rng() % bad.size() : bad.size() - 1 - rng() % std::min<size_t>(bad.size(), 800);
+      bad[at] = static_cast<uint8_t>(rng());
+    }
+    try {
+      ReadStateDict(bad, "fuzz");
+    } catch (const DataError&) {
+      ++errors;
+    }
+  }
+  EXPECT_GT(errors, 1000);
+}
+
+// A zip entry can hide another entry (local header and data) inside its own data; nested this way a
+// small file could name far more storage bytes than it holds. The reader refuses that.
+TEST(TorchArchive, RejectsOverlappingStorageEntries) {
+  auto u8_tensor = [](const std::string& key, int numel) {
+    return Unicode("t" + key) + "ctorch._utils\n_rebuild_tensor_v2\n((" + Unicode("storage") +
+           "ctorch\nByteStorage\n" + Unicode(key) + Unicode("cpu") + "J" + Str(numel) + "tQK" + std::string(1, '\0') +
+           "J" + Str(numel) + "\x85K\x01\x85\x89" + "ccollections\nOrderedDict\n)RtR";
+  };
+  const std::string payload(4000, '\x07');
+  const std::string inner_name = "x/data/1";
+  auto u16 = [](uint16_t v) { return std::string{static_cast<char>(v), static_cast<char>(v >> 8)}; };
+  const uint32_t crc = internal::Crc32(reinterpret_cast<const uint8_t*>(payload.data()), payload.size());
+  const std::string inner = Str(0x04034b50) + u16(20) + u16(0) + u16(0) + u16(0) + u16(0x21) + Str(crc) +
+                            Str(static_cast<uint32_t>(payload.size())) + Str(static_cast<uint32_t>(payload.size())) +
+                            u16(static_cast<uint16_t>(inner_name.size())) + u16(0) + inner_name + payload;
+  const std::string pickle = std::string("\x80\x02}(") + u8_tensor("0", static_cast<int>(inner.size())) +
+                             u8_tensor("1", static_cast<int>(payload.size())) + "u.";
+  std::vector<uint8_t> bytes = Zip({{"x/data.pkl", pickle}, {"x/data/0", inner}});
+  internal::ZipReader zip(bytes.data(), bytes.size(), "");
+  const uint32_t inner_offset = static_cast<uint32_t>(zip.EntryData(1).data - bytes.data());
+  // Rebuild the directory with a third record pointing into x/data/0's data.
+  const uint8_t* end = bytes.data() + bytes.size() - 22;
+  uint32_t cd_offset, cd_size;
+  std::memcpy(&cd_offset, end + 16, 4);
+  std::memcpy(&cd_size, end + 12, 4);
+  std::string cd(reinterpret_cast<const char*>(bytes.data()) + cd_offset, cd_size);
+  cd += Str(0x02014b50) + u16(20) + u16(20) + u16(0) + u16(0) + u16(0) + u16(0x21) + Str(crc) +
+        Str(static_cast<uint32_t>(payload.size())) + Str(static_cast<uint32_t>(payload.size())) +
+        u16(static_cast<uint16_t>(inner_name.size())) + u16(0) + u16(0) + u16(0) + u16(0) + Str(0) +
+        Str(inner_offset) + inner_name;
+  bytes.resize(cd_offset);
+  bytes.insert(bytes.end(), cd.begin(), cd.end());
+  const std::string eocd = Str(0x06054b50) + u16(0) + u16(0) + u16(3) + u16(3) +
+                           Str(static_cast<uint32_t>(cd.size())) + Str(cd_offset) + u16(0);
+  bytes.insert(bytes.end(), eocd.begin(), eocd.end());
+  ExpectDataError([&] { ReadStateDict(bytes, "overlap"); }, "overlap", "storage entries overlap");
 }
 
 }  // namespace

@@ -74,8 +74,7 @@ ZipReader::ZipReader(const uint8_t* data, size_t size, std::string source)
   // The end record is the last 22 bytes plus an optional comment of up to 65535 bytes: scan back
   // for a signature whose comment length reaches exactly the end of the file.
   if (size_ < kEndSize) {
-    CKPT_DATA_ERROR(source_) << "not a zip archive (file of " << size_
-                              << " bytes is too short; truncated?)";
+    CKPT_DATA_ERROR(source_) << "not a zip archive: file of " << size_ << " bytes is too short (truncated?)";
   }
   size_t end_pos = std::numeric_limits<size_t>::max();
   const size_t scan_begin = size_ > kEndSize + 65535 ? size_ - kEndSize - 65535 : 0;
@@ -86,7 +85,14 @@ ZipReader::ZipReader(const uint8_t* data, size_t size, std::string source)
     }
   }
   if (end_pos == std::numeric_limits<size_t>::max()) {
-    CKPT_DATA_ERROR(source_) << "not a zip archive, or truncated: no end-of-central-directory record";
+    if (Get32(data_) == kLocalHeaderSignature) {
+      CKPT_DATA_ERROR(source_) << "zip archive truncated or corrupt: no end-of-central-directory record";
+    }
+    if (data_[0] == 0x80) {
+      CKPT_DATA_ERROR(source_) << "not a zip archive: this looks like the legacy (pre-1.6) torch.save format, "
+                                  "which is not supported; re-save it with torch.save in PyTorch >= 1.6";
+    }
+    CKPT_DATA_ERROR(source_) << "not a zip archive (no end-of-central-directory record)";
   }
   const uint8_t* end = data_ + end_pos;
   uint64_t num_entries = Get16(end + 10);
