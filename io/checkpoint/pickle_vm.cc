@@ -555,6 +555,9 @@ Value* Unpickler::PersistentLoad(Value* pid, size_t op_offset) {
 
 Value* Unpickler::RebuildTensor(Value* args, size_t op_offset) {
   const auto& a = args->items;
+  if (!a.empty() && a[0]->kind == ValueKind::kOpaque) {
+    PICKLE_ERROR(op_offset) << "tensor storage built by the unsupported GLOBAL " << a[0]->text;
+  }
   if (a.size() < 4 || a[0]->kind != ValueKind::kStorage || a[1]->kind != ValueKind::kInt ||
       a[2]->kind != ValueKind::kTuple || a[3]->kind != ValueKind::kTuple) {
     PICKLE_ERROR(op_offset) << "_rebuild_tensor arguments are not (storage, offset, size, stride, ...)";

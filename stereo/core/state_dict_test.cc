@@ -272,6 +272,24 @@ TEST(StateDict, LoadsFixtureCheckpoints) {
   EXPECT_EQ(values, 12636463);
 }
 
+// PyTorch's reader gives the same tensors, bit for bit.
+void ExpectSameAsPickleLoad(const std::string& path, const std::map<std::string, torch::Tensor>& tensors) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  const auto dict = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end())).toGenericDict();
+  size_t reference_tensors = 0;
+  for (const auto& entry : dict) {
+    if (!entry.value().isTensor()) continue;  // python scalars are skipped by our reader
+    ++reference_tensors;
+    const std::string name = entry.key().toStringRef();
+    const torch::Tensor reference = entry.value().toTensor();
+    ASSERT_TRUE(tensors.count(name)) << name;
+    EXPECT_EQ(tensors.at(name).scalar_type(), reference.scalar_type()) << name;
+    EXPECT_EQ(tensors.at(name).sizes(), reference.sizes()) << name;
+    EXPECT_TRUE(torch::equal(tensors.at(name), reference)) << name;
+  }
+  EXPECT_EQ(reference_tensors, tensors.size());
+}
+
 TEST(StateDict, LoadTensorFileMatchesTorchPickleLoad) {
   IGEV_SHARED_OR_SKIP(path, "fixtures/igev_mvs/case_b.pt");
   IGEV_SHARED_OR_SKIP(description, "fixtures/igev_mvs/case_b.txt");
@@ -295,17 +313,26 @@ TEST(StateDict, LoadTensorFileMatchesTorchPickleLoad) {
   }
   EXPECT_EQ(listed, 13u);
   EXPECT_EQ(tensors.size(), listed);
-  // PyTorch's reader gives the same tensors, bit for bit.
-  const std::vector<uint8_t> bytes = ReadFileBytes(path);
-  const auto dict = torch::pickle_load(std::vector<char>(bytes.begin(), bytes.end())).toGenericDict();
-  ASSERT_EQ(dict.size(), tensors.size());
-  for (const auto& entry : dict) {
-    const std::string name = entry.key().toStringRef();
-    const torch::Tensor reference = entry.value().toTensor();
-    ASSERT_TRUE(tensors.count(name)) << name;
-    EXPECT_EQ(tensors.at(name).scalar_type(), reference.scalar_type()) << name;
-    EXPECT_TRUE(torch::equal(tensors.at(name), reference)) << name;
+  ExpectSameAsPickleLoad(path, tensors);
+}
+
+// Every plain-dict fixture reads the same with our reader as with PyTorch's.
+TEST(StateDict, AllFixtureTensorFilesMatchTorchPickleLoad) {
+  IGEV_SHARED_OR_SKIP(fixtures, "fixtures");
+  int checked = 0;
+  for (const char* relative : {"igev_mvs/case_a.pt", "igev_mvs/case_b.pt", "igev_mvs/train_step.pt",
+                               "igev_mvs_timm054/case_b.pt", "igev_stereo/case_a.pt", "igev_stereo/case_b.pt",
+                               "igev_stereo/train_step.pt"}) {
+    const std::string path = JoinPath(fixtures, relative);
+    if (!FileExists(path)) {
+      ADD_FAILURE() << "fixture missing: " << path;
+      continue;
+    }
+    SCOPED_TRACE(path);
+    ExpectSameAsPickleLoad(path, LoadTensorFile(path));
+    ++checked;
   }
+  EXPECT_EQ(checked, 7);
 }
 
 }  // namespace
