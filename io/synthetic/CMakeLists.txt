@@ -1,5 +1,9 @@
 # igev_synthetic: procedural scenes rendered by ray casting with exact ground truth, and the writers of
-# the training / test / demo sets (DTU and Scene Flow layouts). No LibTorch. Open3D stays inside .cc files.
+# the training / test / demo sets (DTU and Scene Flow layouts). No LibTorch.
+# Ray casting uses Embree 3 directly (renderer.cc, embree_api.h): Open3D's RaycastingScene finds no hits
+# with Debian's ray-mask-enabled Embree. libembree3-3 comes with libopen3d-dev; libembree-dev (headers)
+# is optional: without it embree_api.h declares the few functions used.
+find_library(IGEV_EMBREE3_LIBRARY NAMES embree3 libembree3.so.3 REQUIRED)
 igev_add_library(NAME igev_synthetic
   SRCS
     random.h random.cc
@@ -7,7 +11,10 @@ igev_add_library(NAME igev_synthetic
     shapes.h shapes.cc
     scene.h scene.cc
     camera.h camera.cc
-    renderer.h renderer.cc
+    renderer.h renderer.cc embree_api.h
     camera_effects.h camera_effects.cc
+    ground_truth.h ground_truth.cc
+    dataset_util.h dataset_util.cc
+    datasets.h mvs_dataset.cc stereo_dataset.cc demo_scene.cc
   PUBLIC_LINK_LIBS igev_io igev_base Eigen3::Eigen ${OpenCV_LIBS}
-  PRIVATE_LINK_LIBS Open3D::Open3D)
+  PRIVATE_LINK_LIBS ${IGEV_EMBREE3_LIBRARY})

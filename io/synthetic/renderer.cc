@@ -3,17 +3,19 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <opencv2/imgproc.hpp>
 
 #include "io/base/check.h"
-#include "open3d/core/Tensor.h"
-#include "open3d/t/geometry/RaycastingScene.h"
+#include "io/synthetic/embree_api.h"
 
 namespace igev::synthetic {
 namespace {
 
-namespace o3c = open3d::core;
+constexpr uint32_t kInvalidId = RTC_INVALID_GEOMETRY_ID;
 
 // The rays of a (possibly supersampled) pixel grid and what they hit.
 struct CastResult {
@@ -21,8 +23,10 @@ struct CastResult {
   int height = 0;
   float mean_focal = 1;        // sqrt(fx fy) at this resolution, for texture footprints
   Eigen::Vector3f origin;      // camera centre (world)
-  std::vector<float> rays;     // 6 floats per ray: origin, direction (camera z component 1)
-  o3c::Tensor t_hit, geometry_ids, primitive_ids, primitive_uvs, primitive_normals;
+  std::vector<float> rays;     // 3 floats per ray: direction (camera z component 1)
+  std::vector<float> t_hit;    // z-depth of the hit, infinity for none
+  std::vector<uint32_t> geometry_ids, primitive_ids;  // kInvalidId for none
+  std::vector<float> uvs;      // 2 barycentrics per ray (weights of vertices 1 and 2)
 };
 
 Eigen::Vector2f SurfaceCoordinates(const SceneObject& object, const Eigen::Vector3f& p, const Eigen::Vector3f& n) {
@@ -59,13 +63,75 @@ Eigen::Vector2f SurfaceCoordinates(const SceneObject& object, const Eigen::Vecto
 struct Renderer::Impl {
   Scene scene;
   int num_threads = 0;
-  open3d::t::geometry::RaycastingScene raycaster;
+  RTCDevice device = nullptr;
+  RTCScene rtc_scene = nullptr;
   std::vector<int> object_of_geometry;
-  std::vector<std::vector<Eigen::Vector3f>> world_normals;  // per object, per vertex
+  std::vector<std::vector<Eigen::Vector3f>> world_vertices;  // per object, per vertex
+  std::vector<std::vector<Eigen::Vector3f>> world_normals;
 
-  Impl(const Scene& s, int threads) : scene(s), num_threads(threads), raycaster(threads) {}
+  Impl(const Scene& s, int threads) : scene(s), num_threads(threads) {
+    const std::string config = threads > 0 ? "threads=" + std::to_string(threads) : std::string();
+    device = rtcNewDevice(config.empty() ? nullptr : config.c_str());
+    THROW_CHECK(device != nullptr) << "Embree: rtcNewDevice failed (error " << rtcGetDeviceError(nullptr) << ")";
+    THROW_CHECK_EQ(rtcGetDeviceProperty(device, RTC_DEVICE_PROPERTY_VERSION_MAJOR), 3);
+    rtc_scene = rtcNewScene(device);
+    // Robust mode: no rays slip through the shared edges of adjacent triangles.
+    rtcSetSceneFlags(rtc_scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(rtc_scene, RTC_BUILD_QUALITY_HIGH);
+  }
+  ~Impl() {
+    if (rtc_scene) rtcReleaseScene(rtc_scene);
+    if (device) rtcReleaseDevice(device);
+  }
 
-  CastResult Cast(const PinholeCamera& camera, int s) {
+  void Intersect(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float* t, uint32_t* geometry,
+                 uint32_t* primitive, float* u, float* v) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rh;
+    rh.ray.org_x = origin.x(); rh.ray.org_y = origin.y(); rh.ray.org_z = origin.z();
+    rh.ray.dir_x = dir.x(); rh.ray.dir_y = dir.y(); rh.ray.dir_z = dir.z();
+    rh.ray.tnear = 0;
+    rh.ray.tfar = std::numeric_limits<float>::infinity();
+    rh.ray.time = 0;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = kInvalidId;
+    rh.hit.primID = kInvalidId;
+    rh.hit.instID[0] = kInvalidId;
+    rtcIntersect1(rtc_scene, &context, &rh);
+    if (rh.hit.geomID == kInvalidId) {
+      *t = std::numeric_limits<float>::infinity();
+      *geometry = *primitive = kInvalidId;
+      *u = *v = 0;
+    } else {
+      *t = rh.ray.tfar;
+      *geometry = rh.hit.geomID;
+      *primitive = rh.hit.primID;
+      *u = rh.hit.u;
+      *v = rh.hit.v;
+    }
+  }
+
+  // True if anything blocks the segment origin + t dir, t in (0, tfar).
+  bool Occluded(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float tfar) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRay ray;
+    ray.org_x = origin.x(); ray.org_y = origin.y(); ray.org_z = origin.z();
+    ray.dir_x = dir.x(); ray.dir_y = dir.y(); ray.dir_z = dir.z();
+    ray.tnear = 0;
+    ray.tfar = tfar;
+    ray.time = 0;
+    ray.mask = 0xFFFFFFFFu;
+    ray.id = 0;
+    ray.flags = 0;
+    rtcOccluded1(rtc_scene, &context, &ray);
+    return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
+  }
+
+  CastResult Cast(const PinholeCamera& camera, int s) const {
     THROW_CHECK(camera.width > 0 && camera.height > 0);
     CastResult result;
     result.width = camera.width * s;
@@ -80,30 +146,28 @@ struct Renderer::Impl {
     result.mean_focal = static_cast<float>(std::sqrt(K(0, 0) * K(1, 1)));
     const Eigen::Matrix3d K_inv = K.inverse();
     const Eigen::Matrix3d world_from_cam = camera.R().transpose();
-    const Eigen::Vector3d centre = camera.Center();
-    result.origin = centre.cast<float>();
-    result.rays.resize(static_cast<size_t>(result.width) * result.height * 6);
-    for (int row = 0; row < result.height; ++row) {
-      for (int col = 0; col < result.width; ++col) {
-        Eigen::Vector3d d = K_inv * Eigen::Vector3d(col, row, 1);
-        d /= d.z();  // unit camera z, so that t_hit is the z-depth
-        const Eigen::Vector3d w = world_from_cam * d;
-        float* ray = &result.rays[(static_cast<size_t>(row) * result.width + col) * 6];
-        ray[0] = static_cast<float>(centre.x());
-        ray[1] = static_cast<float>(centre.y());
-        ray[2] = static_cast<float>(centre.z());
-        ray[3] = static_cast<float>(w.x());
-        ray[4] = static_cast<float>(w.y());
-        ray[5] = static_cast<float>(w.z());
+    result.origin = camera.Center().cast<float>();
+    const size_t n = static_cast<size_t>(result.width) * result.height;
+    result.rays.resize(n * 3);
+    result.t_hit.resize(n);
+    result.geometry_ids.resize(n);
+    result.primitive_ids.resize(n);
+    result.uvs.resize(n * 2);
+    cv::parallel_for_(cv::Range(0, result.height), [&](const cv::Range& rows) {
+      for (int row = rows.start; row < rows.end; ++row) {
+        for (int col = 0; col < result.width; ++col) {
+          const size_t i = static_cast<size_t>(row) * result.width + col;
+          Eigen::Vector3d d = K_inv * Eigen::Vector3d(col, row, 1);
+          d /= d.z();  // unit camera z, so that the hit distance is the z-depth
+          const Eigen::Vector3f w = (world_from_cam * d).cast<float>();
+          result.rays[i * 3] = w.x();
+          result.rays[i * 3 + 1] = w.y();
+          result.rays[i * 3 + 2] = w.z();
+          Intersect(result.origin, w, &result.t_hit[i], &result.geometry_ids[i], &result.primitive_ids[i],
+                    &result.uvs[i * 2], &result.uvs[i * 2 + 1]);
+        }
       }
-    }
-    const o3c::Tensor rays(result.rays, {result.height, result.width, 6}, o3c::Float32);
-    auto hits = raycaster.CastRays(rays, num_threads);
-    result.t_hit = hits["t_hit"].Contiguous();
-    result.geometry_ids = hits["geometry_ids"].Contiguous();
-    result.primitive_ids = hits["primitive_ids"].Contiguous();
-    result.primitive_uvs = hits["primitive_uvs"].Contiguous();
-    result.primitive_normals = hits["primitive_normals"].Contiguous();
+    });
     return result;
   }
 
@@ -111,13 +175,10 @@ struct Renderer::Impl {
   void DepthAndIds(const CastResult& cast, cv::Mat* depth, cv::Mat* ids) const {
     *depth = cv::Mat(cast.height, cast.width, CV_32F, cv::Scalar(0));
     *ids = cv::Mat(cast.height, cast.width, CV_32S, cv::Scalar(-1));
-    const float* t = cast.t_hit.GetDataPtr<float>();
-    const uint32_t* g = cast.geometry_ids.GetDataPtr<uint32_t>();
-    const uint32_t invalid = open3d::t::geometry::RaycastingScene::INVALID_ID();
     for (int i = 0; i < cast.width * cast.height; ++i) {
-      if (g[i] == invalid || !std::isfinite(t[i])) continue;
-      depth->ptr<float>()[i] = t[i];
-      ids->ptr<int>()[i] = object_of_geometry[g[i]];
+      if (cast.geometry_ids[i] == kInvalidId || !std::isfinite(cast.t_hit[i])) continue;
+      depth->ptr<float>()[i] = cast.t_hit[i];
+      ids->ptr<int>()[i] = object_of_geometry[cast.geometry_ids[i]];
     }
   }
 };
@@ -129,27 +190,38 @@ Renderer::Renderer(const Scene& scene, int num_threads) : impl_(std::make_unique
     const SceneObject& object = impl_->scene.objects[i];
     THROW_CHECK(object.texture != nullptr) << "object " << i << " has no texture";
     THROW_CHECK_EQ(object.mesh.normals.size(), object.mesh.vertices.size());
-    std::vector<float> vertices;
-    vertices.reserve(object.mesh.vertices.size() * 3);
-    std::vector<Eigen::Vector3f> normals;
+    THROW_CHECK(!object.mesh.triangles.empty()) << "object " << i << " has no triangles";
+    std::vector<Eigen::Vector3f> vertices, normals;
     for (size_t v = 0; v < object.mesh.vertices.size(); ++v) {
-      const Eigen::Vector3f p = object.world_from_object * object.mesh.vertices[v] + object.position;
-      vertices.insert(vertices.end(), {p.x(), p.y(), p.z()});
+      vertices.push_back(object.world_from_object * object.mesh.vertices[v] + object.position);
       normals.push_back(object.world_from_object * object.mesh.normals[v]);
     }
-    std::vector<uint32_t> triangles;
-    triangles.reserve(object.mesh.triangles.size() * 3);
-    for (const auto& tri : object.mesh.triangles) {
-      for (int k = 0; k < 3; ++k) triangles.push_back(static_cast<uint32_t>(tri[k]));
+    RTCGeometry geometry = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                           3 * sizeof(float), vertices.size()));
+    auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              3 * sizeof(uint32_t), object.mesh.triangles.size()));
+    THROW_CHECK(vb != nullptr && ib != nullptr) << "Embree: cannot allocate geometry buffers";
+    for (size_t v = 0; v < vertices.size(); ++v) {
+      for (int k = 0; k < 3; ++k) vb[3 * v + k] = vertices[v][k];
     }
-    const int64_t nv = static_cast<int64_t>(object.mesh.vertices.size());
-    const int64_t nt = static_cast<int64_t>(object.mesh.triangles.size());
-    const uint32_t id = impl_->raycaster.AddTriangles(o3c::Tensor(vertices, {nv, 3}, o3c::Float32),
-                                                      o3c::Tensor(triangles, {nt, 3}, o3c::UInt32));
+    for (size_t t = 0; t < object.mesh.triangles.size(); ++t) {
+      for (int k = 0; k < 3; ++k) {
+        const int index = object.mesh.triangles[t][k];
+        THROW_CHECK(index >= 0 && static_cast<size_t>(index) < vertices.size()) << "object " << i << ": bad index";
+        ib[3 * t + k] = static_cast<uint32_t>(index);
+      }
+    }
+    rtcCommitGeometry(geometry);
+    const unsigned int id = rtcAttachGeometry(impl_->rtc_scene, geometry);
+    rtcReleaseGeometry(geometry);
     if (impl_->object_of_geometry.size() <= id) impl_->object_of_geometry.resize(id + 1, -1);
     impl_->object_of_geometry[id] = static_cast<int>(i);
+    impl_->world_vertices.push_back(std::move(vertices));
     impl_->world_normals.push_back(std::move(normals));
   }
+  rtcCommitScene(impl_->rtc_scene);
+  THROW_CHECK_EQ(rtcGetDeviceError(impl_->device), RTC_ERROR_NONE) << "Embree scene build failed";
 }
 
 Renderer::~Renderer() = default;
@@ -175,12 +247,11 @@ GeometryBuffer Renderer::Trace(const PinholeCamera& camera, const RenderOptions&
   g.geometric_normals = cv::Mat(size, CV_32FC3, cv::Scalar::all(0));
   g.albedo = cv::Mat(size, CV_32FC3, cv::Scalar::all(0));
   g.hit = cv::Mat(size, CV_8U, cv::Scalar(0));
-  const float* t_hit = cast.t_hit.GetDataPtr<float>();
-  const uint32_t* gid = cast.geometry_ids.GetDataPtr<uint32_t>();
-  const uint32_t* pid = cast.primitive_ids.GetDataPtr<uint32_t>();
-  const float* uvs = cast.primitive_uvs.GetDataPtr<float>();
-  const float* face_normals = cast.primitive_normals.GetDataPtr<float>();
-  const uint32_t invalid = open3d::t::geometry::RaycastingScene::INVALID_ID();
+  const float* t_hit = cast.t_hit.data();
+  const uint32_t* gid = cast.geometry_ids.data();
+  const uint32_t* pid = cast.primitive_ids.data();
+  const float* uvs = cast.uvs.data();
+  const uint32_t invalid = kInvalidId;
   const Impl& impl = *impl_;
   cv::parallel_for_(cv::Range(0, cast.height), [&](const cv::Range& rows) {
     for (int row = rows.start; row < rows.end; ++row) {
@@ -189,12 +260,14 @@ GeometryBuffer Renderer::Trace(const PinholeCamera& camera, const RenderOptions&
         if (gid[i] == invalid || !std::isfinite(t_hit[i])) continue;
         const int obj_index = impl.object_of_geometry[gid[i]];
         const SceneObject& object = impl.scene.objects[obj_index];
-        const Eigen::Vector3f dir(cast.rays[i * 6 + 3], cast.rays[i * 6 + 4], cast.rays[i * 6 + 5]);
+        const Eigen::Vector3f dir(cast.rays[i * 3], cast.rays[i * 3 + 1], cast.rays[i * 3 + 2]);
         const Eigen::Vector3f dir_unit = dir.normalized();
         const Eigen::Vector3f p = cast.origin + t_hit[i] * dir;
-        Eigen::Vector3f n_g(face_normals[i * 3], face_normals[i * 3 + 1], face_normals[i * 3 + 2]);
-        n_g.normalize();
         const Eigen::Vector3i& tri = object.mesh.triangles[pid[i]];
+        // Face normal from the counter-clockwise vertex order (outwards), not Embree's Ng.
+        const auto& wv = impl.world_vertices[obj_index];
+        Eigen::Vector3f n_g = (wv[tri[1]] - wv[tri[0]]).cross(wv[tri[2]] - wv[tri[0]]);
+        n_g.normalize();
         const auto& vn = impl.world_normals[obj_index];
         const float bu = uvs[i * 2], bv = uvs[i * 2 + 1];
         Eigen::Vector3f n_s = (1 - bu - bv) * vn[tri[0]] + bu * vn[tri[1]] + bv * vn[tri[2]];
@@ -276,13 +349,17 @@ cv::Mat Renderer::Shade(const GeometryBuffer& g, const Lighting& lighting, const
       ray[0] = o.x(); ray[1] = o.y(); ray[2] = o.z();
       ray[3] = d.x(); ray[4] = d.y(); ray[5] = d.z();
     }
-    std::vector<bool> occluded(hits.size(), false);
+    std::vector<uint8_t> occluded(hits.size(), 0);
     if (options.shadows && !hits.empty()) {
-      const o3c::Tensor tensor(rays, {static_cast<int64_t>(hits.size()), 6}, o3c::Float32);
       const float tfar = light.directional ? std::numeric_limits<float>::infinity() : 0.999f;
-      const o3c::Tensor result = impl_->raycaster.TestOcclusions(tensor, 0.0f, tfar, impl_->num_threads).Contiguous();
-      const bool* flags = result.GetDataPtr<bool>();
-      for (size_t k = 0; k < hits.size(); ++k) occluded[k] = flags[k];
+      cv::parallel_for_(cv::Range(0, static_cast<int>(hits.size())), [&](const cv::Range& range) {
+        for (int k = range.start; k < range.end; ++k) {
+          if (cos_term[k] <= 0) continue;  // unlit anyway
+          const float* ray = &rays[static_cast<size_t>(k) * 6];
+          occluded[k] = impl_->Occluded(Eigen::Vector3f(ray[0], ray[1], ray[2]),
+                                        Eigen::Vector3f(ray[3], ray[4], ray[5]), tfar);
+        }
+      });
     }
     for (size_t k = 0; k < hits.size(); ++k) {
       if (!occluded[k]) irradiance[k] += light.intensity * (cos_term[k] * falloff[k]);

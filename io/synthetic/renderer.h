@@ -1,4 +1,6 @@
-// Ray-casting renderer with exact ground truth, on Open3D's t::geometry::RaycastingScene (Embree, CPU).
+// Ray-casting renderer with exact ground truth, on Embree 3 (CPU). Open3D's RaycastingScene, which
+// wraps the same Embree, finds no hits with Debian's Embree build (see embree_api.h), so the renderer
+// calls Embree itself; Embree's library comes with Open3D, no extra package is needed.
 //
 // How a view is made:
 //   1. One primary ray per pixel (or s x s per pixel with supersampling) from the camera centre through

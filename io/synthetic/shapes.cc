@@ -1,5 +1,7 @@
 #include "io/synthetic/shapes.h"
 
+#include <Eigen/Geometry>
+
 #include <array>
 #include <cmath>
 #include <map>
