@@ -30,8 +30,10 @@ struct MeshingOptions {
   // Points without normals get normals from their normal_neighbors nearest neighbours (Open3D
   // EstimateNormals), oriented consistently over a tangent-plane graph. Fusion output has normals.
   int normal_neighbors = 30;
-  // Threads for the Poisson solve (<= 0: all cores).
-  int num_threads = 0;
+  // Threads for the Poisson solve (<= 0: all cores). Default 1: Open3D parallelises it with OpenMP,
+  // whose spinning barriers made a depth-6 solve 16x slower (3.6 s -> 57 s) with 2 threads on a
+  // loaded 2-core machine; use more on a dedicated machine.
+  int num_threads = 1;
 
   bool Check() const;
 };

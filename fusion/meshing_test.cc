@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <map>
 #include <random>
@@ -87,8 +88,12 @@ TEST(Meshing, SampledSphereGivesAClosedMeshOnTheSphere) {
   // Colours are interpolated from the samples: blue-ish at the bottom, red-ish at the top.
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
     const float h = (mesh.vertices[i].z() - c.z()) / r;
-    if (h > 0.9f) EXPECT_GT(mesh.vertex_colors[i][0], 200);
-    if (h < -0.9f) EXPECT_LT(mesh.vertex_colors[i][0], 55);
+    if (h > 0.9f) {
+      EXPECT_GT(mesh.vertex_colors[i][0], 200);
+    }
+    if (h < -0.9f) {
+      EXPECT_LT(mesh.vertex_colors[i][0], 55);
+    }
   }
 }
 

@@ -1,0 +1,45 @@
+// igev_mesh: screened Poisson surface reconstruction of a point cloud with density-based trimming.
+//
+//   igev_mesh --input fused.ply --output meshed-poisson.ply [--obj meshed-poisson.obj]
+//             [--depth 9] [--density-quantile 0.05] [--crop-margin 0.02]
+// The cloud should carry normals (igev_fuse writes them); otherwise they are estimated from the
+// nearest neighbours. Exit status 1 on bad input (the message names the file); outputs are atomic.
+#include <CLI/CLI.hpp>
+#include <cstdlib>
+#include <string>
+
+#include "fusion/meshing.h"
+#include "io/base/check.h"
+#include "io/base/logging.h"
+
+int main(int argc, char** argv) {
+  using namespace igev;
+  fusion::MeshingOptions options;
+  std::string input, output, obj;
+  CLI::App app{"Mesh a point cloud: screened Poisson (Open3D) + density trimming"};
+  app.add_option("--input", input, "point cloud PLY (with normals ideally)")->required();
+  app.add_option("--output", output, "mesh PLY to write")->required();
+  app.add_option("--obj", obj, "also write the mesh as Wavefront OBJ");
+  app.add_option("--depth", options.depth, "Poisson octree depth (finer = more memory)")->check(CLI::Range(1, 16));
+  app.add_option("--scale", options.scale, "reconstruction cube / samples' bounding cube");
+  app.add_flag("--linear-fit", options.linear_fit, "PoissonRecon --linearFit");
+  app.add_option("--density-quantile", options.density_quantile,
+                 "trim vertices whose density is below this quantile (0 = off; 0.1-0.2 for open scenes)");
+  app.add_option("--crop-margin", options.crop_margin,
+                 "drop vertices outside the cloud's bounding box + this fraction of its diagonal (<0 = off)");
+  app.add_option("--normal-neighbors", options.normal_neighbors, "k for normal estimation when the cloud has none");
+  app.add_option("--threads", options.num_threads, "Poisson threads (0: all cores; default 1, OpenMP is slow on a busy machine)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const fusion::MeshingStats stats = fusion::RunMeshing(input, output, obj, options);
+    LOG_INFO << "mesh: " << stats.vertices << " vertices, " << stats.triangles << " triangles -> " << output
+             << (obj.empty() ? "" : " and " + obj);
+  } catch (const DataError& e) {
+    LOG_ERROR << "bad input: " << e.what();
+    return EXIT_FAILURE;
+  } catch (const std::exception& e) {
+    LOG_ERROR << e.what();
+    return EXIT_FAILURE;
+  }
+  return EXIT_SUCCESS;
+}
