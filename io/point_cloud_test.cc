@@ -338,7 +338,11 @@ TEST(PointCloudPly, LargeBinaryReadIsFast) {
   ASSERT_EQ(back.size(), cloud.size());
   EXPECT_EQ(back.points.back(), cloud.points.back());
   EXPECT_EQ(back.colors[12345], cloud.colors[12345]);
+#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
   EXPECT_LT(cpu_seconds, 1.0) << "reading 2M points took " << cpu_seconds << " s of CPU";
+#else
+  GTEST_SKIP() << "timing not checked in unoptimised or sanitizer builds (" << cpu_seconds << " s of CPU)";
+#endif
 }
 
 }  // namespace
