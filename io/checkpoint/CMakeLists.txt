@@ -1,6 +1,6 @@
 # igev_checkpoint: PyTorch checkpoint (zip + pickle) reader and writer, standard library only.
 igev_add_library(NAME igev_checkpoint
-  SRCS torch_archive.h torch_archive.cc torch_archive_writer.cc data_error.h
+  SRCS torch_archive.h torch_archive.cc torch_archive_writer.cc
        zip_archive.h zip_archive.cc pickle_vm.h pickle_vm.cc
   PUBLIC_LINK_LIBS igev_base)
 

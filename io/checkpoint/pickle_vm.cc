@@ -8,7 +8,6 @@
 #include <sstream>
 
 #include "io/base/check.h"
-#include "io/checkpoint/data_error.h"
 
 namespace igev::ckpt::internal {
 namespace {
@@ -157,7 +156,7 @@ Value* Unpickler::New(ValueKind kind) {
   return arena_.back().get();
 }
 
-#define PICKLE_ERROR(offset) CKPT_DATA_ERROR(source_) << pickle_name_ << " offset " << (offset) << ": "
+#define PICKLE_ERROR(offset) THROW_DATA_ERROR(source_) << pickle_name_ << " offset " << (offset) << ": "
 
 const Value* Unpickler::Load(const uint8_t* data, size_t size) {
   std::vector<Value*> stack;

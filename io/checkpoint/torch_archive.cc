@@ -10,7 +10,6 @@
 #include <sstream>
 
 #include "io/base/check.h"
-#include "io/checkpoint/data_error.h"
 #include "io/base/file_util.h"
 #include "io/checkpoint/pickle_vm.h"
 #include "io/checkpoint/zip_archive.h"
@@ -61,7 +60,7 @@ struct Archive {
 
   Archive(const std::vector<uint8_t>& bytes, const std::string& source)
       : zip(bytes.data(), bytes.size(), source), zip_size(bytes.size()) {
-    if (!HostIsLittleEndian()) CKPT_DATA_ERROR(source) << "big-endian hosts are not supported";
+    if (!HostIsLittleEndian()) THROW_DATA_ERROR(source) << "big-endian hosts are not supported";
     // torch.save names the folder after the file; take the data.pkl nearest the root.
     size_t best_depth = std::numeric_limits<size_t>::max();
     bool ambiguous = false;
@@ -82,9 +81,9 @@ struct Archive {
       }
     }
     if (pickle_index < 0) {
-      CKPT_DATA_ERROR(source) << "zip archive without a data.pkl entry (not a torch.save file)";
+      THROW_DATA_ERROR(source) << "zip archive without a data.pkl entry (not a torch.save file)";
     }
-    if (ambiguous) CKPT_DATA_ERROR(source) << "zip archive holds several data.pkl entries at the same depth";
+    if (ambiguous) THROW_DATA_ERROR(source) << "zip archive holds several data.pkl entries at the same depth";
   }
 
   const std::string& source() const { return zip.source(); }
@@ -100,18 +99,18 @@ struct Archive {
       const std::string name = prefix + "data/" + key;
       const int index = zip.Find(name);
       if (index < 0) {
-        CKPT_DATA_ERROR(source()) << "storage '" << key << "' referenced by the pickle has no zip entry '" << name
+        THROW_DATA_ERROR(source()) << "storage '" << key << "' referenced by the pickle has no zip entry '" << name
                                    << "'";
       }
       const ZipReader::Span span = zip.EntryData(index);
       // Storages are copied out; overlapping entries could otherwise multiply the file's size.
       copied_bytes += span.size;
       if (copied_bytes > zip_size) {
-        CKPT_DATA_ERROR(source()) << "storage entries overlap (more storage bytes than the file holds)";
+        THROW_DATA_ERROR(source()) << "storage entries overlap (more storage bytes than the file holds)";
       }
       const size_t element_size = ElementSize(dtype);
       if (static_cast<uint64_t>(numel) > span.size / element_size || numel * element_size != span.size) {
-        CKPT_DATA_ERROR(source()) << "storage '" << key << "' should hold " << numel << " " << ScalarTypeName(dtype)
+        THROW_DATA_ERROR(source()) << "storage '" << key << "' should hold " << numel << " " << ScalarTypeName(dtype)
                                    << " elements, but zip entry '" << name << "' has " << span.size << " bytes";
       }
       return std::make_shared<const std::vector<uint8_t>>(span.data, span.data + span.size);
@@ -202,13 +201,13 @@ NamedTensors ReadStateDict(const std::vector<uint8_t>& file_bytes, const std::st
   Unpickler unpickler(source, archive.zip.entries()[archive.pickle_index].name, archive.Loader());
   const Value* root = archive.Load(&unpickler);
   const Value* state_dict = FindStateDict(root, 0);
-  if (!state_dict) CKPT_DATA_ERROR(source) << "no state dict found: " << ExplainNotStateDict(root);
+  if (!state_dict) THROW_DATA_ERROR(source) << "no state dict found: " << ExplainNotStateDict(root);
   return Collect(state_dict);
 }
 
 NamedTensors ReadStateDict(std::istream& stream, const std::string& source) {
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(stream)), std::istreambuf_iterator<char>());
-  if (stream.bad()) CKPT_DATA_ERROR(source) << "read error";
+  if (stream.bad()) THROW_DATA_ERROR(source) << "read error";
   return ReadStateDict(bytes, source);
 }
 
@@ -219,14 +218,14 @@ NamedTensors ReadTensorDict(const std::vector<uint8_t>& file_bytes, const std::s
   Unpickler unpickler(source, archive.zip.entries()[archive.pickle_index].name, archive.Loader());
   const Value* root = archive.Load(&unpickler);
   if (!root->IsStringKeyedDict()) {
-    CKPT_DATA_ERROR(source) << "expected a dict of name -> tensor, found a " << DescribeValue(root);
+    THROW_DATA_ERROR(source) << "expected a dict of name -> tensor, found a " << DescribeValue(root);
   }
   NamedTensors result;
   for (const auto& [key, value] : root->dict) {
     if (value->kind == ValueKind::kTensor) {
       result.emplace_back(key->text, value->tensor);
     } else if (value->kind == ValueKind::kOpaque && value->text.rfind("torch", 0) == 0) {
-      CKPT_DATA_ERROR(source) << "value of '" << key->text << "' is built by the unsupported GLOBAL " << value->text;
+      THROW_DATA_ERROR(source) << "value of '" << key->text << "' is built by the unsupported GLOBAL " << value->text;
     }
   }
   return result;

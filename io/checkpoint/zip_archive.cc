@@ -5,7 +5,6 @@
 #include <limits>
 
 #include "io/base/check.h"
-#include "io/checkpoint/data_error.h"
 
 namespace igev::ckpt::internal {
 namespace {
@@ -74,7 +73,7 @@ ZipReader::ZipReader(const uint8_t* data, size_t size, std::string source)
   // The end record is the last 22 bytes plus an optional comment of up to 65535 bytes: scan back
   // for a signature whose comment length reaches exactly the end of the file.
   if (size_ < kEndSize) {
-    CKPT_DATA_ERROR(source_) << "not a zip archive: file of " << size_ << " bytes is too short (truncated?)";
+    THROW_DATA_ERROR(source_) << "not a zip archive: file of " << size_ << " bytes is too short (truncated?)";
   }
   size_t end_pos = std::numeric_limits<size_t>::max();
   const size_t scan_begin = size_ > kEndSize + 65535 ? size_ - kEndSize - 65535 : 0;
@@ -86,27 +85,27 @@ ZipReader::ZipReader(const uint8_t* data, size_t size, std::string source)
   }
   if (end_pos == std::numeric_limits<size_t>::max()) {
     if (Get32(data_) == kLocalHeaderSignature) {
-      CKPT_DATA_ERROR(source_) << "zip archive truncated or corrupt: no end-of-central-directory record";
+      THROW_DATA_ERROR(source_) << "zip archive truncated or corrupt: no end-of-central-directory record";
     }
     if (data_[0] == 0x80) {
-      CKPT_DATA_ERROR(source_) << "not a zip archive: this looks like the legacy (pre-1.6) torch.save format, "
+      THROW_DATA_ERROR(source_) << "not a zip archive: this looks like the legacy (pre-1.6) torch.save format, "
                                   "which is not supported; re-save it with torch.save in PyTorch >= 1.6";
     }
-    CKPT_DATA_ERROR(source_) << "not a zip archive (no end-of-central-directory record)";
+    THROW_DATA_ERROR(source_) << "not a zip archive (no end-of-central-directory record)";
   }
   const uint8_t* end = data_ + end_pos;
   uint64_t num_entries = Get16(end + 10);
   uint64_t cd_size = Get32(end + 12);
   uint64_t cd_offset = Get32(end + 16);
   if (Get16(end + 4) != 0 || Get16(end + 6) != 0) {
-    CKPT_DATA_ERROR(source_) << "multi-disk zip archives are not supported";
+    THROW_DATA_ERROR(source_) << "multi-disk zip archives are not supported";
   }
   const bool needs_zip64 = num_entries == 0xFFFF || cd_size == 0xFFFFFFFFu || cd_offset == 0xFFFFFFFFu;
   if (end_pos >= kZip64LocatorSize && Get32(end - kZip64LocatorSize) == kZip64LocatorSignature) {
     const uint64_t z64_offset = Get64(end - kZip64LocatorSize + 8);
     if (z64_offset > end_pos - kZip64LocatorSize || end_pos - kZip64LocatorSize - z64_offset < kZip64EndSize ||
         Get32(data_ + z64_offset) != kZip64EndSignature) {
-      CKPT_DATA_ERROR(source_) << "corrupt zip64 end-of-central-directory locator";
+      THROW_DATA_ERROR(source_) << "corrupt zip64 end-of-central-directory locator";
     }
     const uint8_t* z64 = data_ + z64_offset;
     num_entries = Get64(z64 + 32);
@@ -114,15 +113,15 @@ ZipReader::ZipReader(const uint8_t* data, size_t size, std::string source)
     cd_offset = Get64(z64 + 48);
     end_pos = z64_offset;  // the central directory ends where the zip64 record starts
   } else if (needs_zip64) {
-    CKPT_DATA_ERROR(source_) << "zip64 archive without a zip64 end-of-central-directory locator";
+    THROW_DATA_ERROR(source_) << "zip64 archive without a zip64 end-of-central-directory locator";
   }
   if (cd_offset > end_pos || cd_size > end_pos - cd_offset) {
-    CKPT_DATA_ERROR(source_) << "central directory (offset " << cd_offset << ", " << cd_size
+    THROW_DATA_ERROR(source_) << "central directory (offset " << cd_offset << ", " << cd_size
                               << " bytes) lies outside the file (truncated?)";
   }
   // Each central header is at least 46 bytes: bound the count before reserving anything.
   if (num_entries > cd_size / kCentralHeaderSize) {
-    CKPT_DATA_ERROR(source_) << "central directory claims " << num_entries << " entries in " << cd_size
+    THROW_DATA_ERROR(source_) << "central directory claims " << num_entries << " entries in " << cd_size
                               << " bytes";
   }
   central_directory_offset_ = cd_offset;
@@ -131,7 +130,7 @@ ZipReader::ZipReader(const uint8_t* data, size_t size, std::string source)
   const size_t cd_end = static_cast<size_t>(cd_offset + cd_size);
   for (uint64_t i = 0; i < num_entries; ++i) {
     if (cd_end - pos < kCentralHeaderSize || Get32(data_ + pos) != kCentralHeaderSignature) {
-      CKPT_DATA_ERROR(source_) << "corrupt central directory at entry " << i << " (offset " << pos << ")";
+      THROW_DATA_ERROR(source_) << "corrupt central directory at entry " << i << " (offset " << pos << ")";
     }
     const uint8_t* h = data_ + pos;
     ZipEntry e;
@@ -144,7 +143,7 @@ ZipReader::ZipReader(const uint8_t* data, size_t size, std::string source)
     const size_t comment_len = Get16(h + 32);
     e.local_header_offset = Get32(h + 42);
     if (cd_end - pos - kCentralHeaderSize < name_len + extra_len + comment_len) {
-      CKPT_DATA_ERROR(source_) << "corrupt central directory at entry " << i << ": name/extra overrun";
+      THROW_DATA_ERROR(source_) << "corrupt central directory at entry " << i << ": name/extra overrun";
     }
     e.name.assign(reinterpret_cast<const char*>(h + kCentralHeaderSize), name_len);
     // Zip64 extended information: the 64-bit values present are those whose 32-bit field is all ones.
@@ -157,7 +156,7 @@ ZipReader::ZipReader(const uint8_t* data, size_t size, std::string source)
         const uint8_t* f = extra + x + 4;
         size_t avail = len;
         auto take = [&](uint64_t& field) {
-          if (avail < 8) CKPT_DATA_ERROR(source_) << "entry " << e.name << ": short zip64 extra field";
+          if (avail < 8) THROW_DATA_ERROR(source_) << "entry " << e.name << ": short zip64 extra field";
           field = Get64(f);
           f += 8;
           avail -= 8;
@@ -184,33 +183,33 @@ ZipReader::Span ZipReader::EntryData(int index, bool check_crc) const {
   THROW_CHECK(index >= 0 && static_cast<size_t>(index) < entries_.size());
   const ZipEntry& e = entries_[index];
   if (e.method != 0) {
-    CKPT_DATA_ERROR(source_) << "zip entry '" << e.name << "' is compressed (method " << e.method
+    THROW_DATA_ERROR(source_) << "zip entry '" << e.name << "' is compressed (method " << e.method
                               << (e.method == 8 ? ", deflate" : "")
                               << "); only STORED entries are supported, as torch.save writes them";
   }
   if (e.compressed_size != e.uncompressed_size) {
-    CKPT_DATA_ERROR(source_) << "zip entry '" << e.name << "' is STORED but its sizes differ ("
+    THROW_DATA_ERROR(source_) << "zip entry '" << e.name << "' is STORED but its sizes differ ("
                               << e.compressed_size << " vs " << e.uncompressed_size << ")";
   }
   const uint64_t off = e.local_header_offset;
   if (off > central_directory_offset_ || central_directory_offset_ - off < kLocalHeaderSize ||
       Get32(data_ + off) != kLocalHeaderSignature) {
-    CKPT_DATA_ERROR(source_) << "zip entry '" << e.name << "': bad local header at offset " << off;
+    THROW_DATA_ERROR(source_) << "zip entry '" << e.name << "': bad local header at offset " << off;
   }
   const uint8_t* h = data_ + off;
   const size_t name_len = Get16(h + 26);
   const size_t extra_len = Get16(h + 28);
   const uint64_t data_off = off + kLocalHeaderSize + name_len + extra_len;
   if (data_off > central_directory_offset_ || e.compressed_size > central_directory_offset_ - data_off) {
-    CKPT_DATA_ERROR(source_) << "zip entry '" << e.name << "' (" << e.compressed_size << " bytes at offset "
+    THROW_DATA_ERROR(source_) << "zip entry '" << e.name << "' (" << e.compressed_size << " bytes at offset "
                               << data_off << ") runs past the end of the data (truncated?)";
   }
   if (name_len != e.name.size() || std::memcmp(h + kLocalHeaderSize, e.name.data(), name_len) != 0) {
-    CKPT_DATA_ERROR(source_) << "zip entry '" << e.name << "': local header names a different file";
+    THROW_DATA_ERROR(source_) << "zip entry '" << e.name << "': local header names a different file";
   }
   Span span{data_ + data_off, static_cast<size_t>(e.compressed_size)};
   if (check_crc && Crc32(span.data, span.size) != e.crc32) {
-    CKPT_DATA_ERROR(source_) << "zip entry '" << e.name << "': CRC-32 mismatch (corrupt file)";
+    THROW_DATA_ERROR(source_) << "zip entry '" << e.name << "': CRC-32 mismatch (corrupt file)";
   }
   return span;
 }
