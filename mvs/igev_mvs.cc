@@ -1,0 +1,293 @@
+#include "mvs/igev_mvs.h"
+
+#include "io/base/check.h"
+#include "stereo/core/sampling.h"
+
+namespace igev::mvs {
+namespace nn = torch::nn;
+namespace F = torch::nn::functional;
+
+void IGEVMVSOptions::Check() const {
+  THROW_CHECK_GE(iterations, 1) << "IGEVMVSOptions.iterations";
+  THROW_CHECK(num_samples >= 8 && num_samples % 8 == 0) << "IGEVMVSOptions.num_samples must be a positive multiple of 8, got "
+                                                         << num_samples;
+  THROW_CHECK_GE(depth_chunk, 0) << "IGEVMVSOptions.depth_chunk";
+  THROW_CHECK_GE(confidence_radius, 0) << "IGEVMVSOptions.confidence_radius";
+}
+
+namespace {
+
+nn::Conv2d Conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t padding, bool bias = true) {
+  return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(padding).bias(bias));
+}
+
+// stem_2 / stem_4 / spx_4: [BasicConv_IN(in→out, 3×3, stride), Conv2d(out→out, 3×3, bias=False), IN, ReLU].
+nn::Sequential Stem(int64_t in, int64_t out, int64_t stride) {
+  return nn::Sequential(core::BasicConvIN(core::ConvOpts(in, out, 3, stride, 1)), Conv(out, out, 3, 1, 1, false),
+                        core::InstanceNorm(), nn::ReLU());
+}
+
+// L2 normalisation over channels with no epsilon (the Python code: x / torch.norm(x, 2, 1, True)).
+torch::Tensor L2Normalize(const torch::Tensor& x) { return x / x.norm(2, {1}, true); }
+
+}  // namespace
+
+IGEVMVSImpl::IGEVMVSImpl(const IGEVMVSOptions& options) : options_(options) {
+  options_.Check();
+  const int64_t d = options_.num_samples;
+  core::UpdateBlockOptions update;
+  update.cor_planes = 2 * (2 * 4 + 1) * 2;  // 2 levels × 9 taps × 2 volumes = 36
+  update.fused_gru = options_.fused_gru;
+  update_block = register_module("update_block", core::BasicMultiUpdateBlock(update));
+  conv_hidden_1 = register_module("conv_hidden_1", Conv(d, 128, 3, 1, 1));
+  conv_hidden_2 = register_module("conv_hidden_2", Conv(128, 128, 3, 2, 1));
+  conv_hidden_4 = register_module("conv_hidden_4", Conv(128, 128, 3, 2, 1));
+  core::FeatureOptions feature_options;
+  feature_options.stem_activation = options_.stem_activation;
+  feature = register_module("feature", core::Feature(feature_options));
+  stem_2 = register_module("stem_2", Stem(3, 32, 2));
+  stem_4 = register_module("stem_4", Stem(32, 48, 2));
+  conv = register_module("conv", core::BasicConvIN(core::ConvOpts(96, 48, 3, 1, 1)));
+  desc = register_module("desc", Conv(48, 48, 1, 1, 0));
+  spx = register_module("spx", nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1))));
+  spx_2 = register_module("spx_2", core::Conv2xIN(core::Conv2xOptions(32, 32)));
+  spx_4 = register_module("spx_4", Stem(96, 32, 1));
+  // depth_initialization has no parameters (DepthInitialization() below).
+  pixel_view_weight = register_module("pixel_view_weight", PixelViewWeight(1));
+  corr_stem = register_module("corr_stem", core::BasicConv(core::ConvOpts(1, 8, 3, 1, 1, /*is_3d=*/true)));
+  corr_feature_att = register_module("corr_feature_att", core::FeatureAtt(8, 96));
+  cost_agg = register_module("cost_agg", core::Hourglass(8, 1));
+  spx_2_gru = register_module("spx_2_gru", core::Conv2x(core::Conv2xOptions(32, 32)));
+  spx_gru = register_module("spx_gru", nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1))));
+}
+
+void IGEVMVSImpl::set_iterations(int iterations) {
+  THROW_CHECK_GE(iterations, 1) << "iterations";
+  options_.iterations = iterations;
+}
+
+torch::Tensor IGEVMVSImpl::UpsampleDisp(const torch::Tensor& disp, const torch::Tensor& mask_feat_4,
+                                        const torch::Tensor& stem_2x) {
+  const torch::Tensor xspx = spx_2_gru->forward(mask_feat_4, stem_2x);
+  const torch::Tensor spx_pred = torch::softmax(spx_gru->forward(xspx), 1);
+  return core::ContextUpsample(disp, spx_pred).unsqueeze(1);
+}
+
+IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Tensor& proj,
+                                   const torch::Tensor& depth_min, const torch::Tensor& depth_max, bool test_mode,
+                                   IGEVMVSTrace* trace) {
+  // ---- Input checks and padding to multiples of 32.
+  THROW_CHECK(images.dim() == 5 && images.size(2) == 3) << "images must be (B,V,3,H,W), got " << images.sizes();
+  const int64_t batch = images.size(0), num_views = images.size(1);
+  const int64_t height = images.size(3), width = images.size(4);
+  THROW_CHECK_GE(batch, 1) << "batch size";
+  THROW_CHECK_GE(num_views, 2) << "IGEV-MVS needs a reference and at least one source view";
+  THROW_CHECK(height >= 32 && width >= 32) << "images must be at least 32×32, got " << height << "×" << width;
+  THROW_CHECK(proj.dim() == 4 && proj.size(0) == batch && proj.size(1) == num_views && proj.size(2) == 4 &&
+              proj.size(3) == 4)
+      << "proj must be (B,V,4,4) = " << batch << "," << num_views << ",4,4, got " << proj.sizes();
+  THROW_CHECK(depth_min.numel() == batch && depth_max.numel() == batch)
+      << "depth_min/depth_max must hold one value per sample (" << batch << "), got " << depth_min.sizes() << " and "
+      << depth_max.sizes();
+  {
+    const torch::Tensor dmin = depth_min.detach().to(torch::kCPU, torch::kFloat64).reshape({batch});
+    const torch::Tensor dmax = depth_max.detach().to(torch::kCPU, torch::kFloat64).reshape({batch});
+    THROW_CHECK((dmin > 0).all().item<bool>() && (dmax > dmin).all().item<bool>())
+        << "need 0 < depth_min < depth_max per sample, got depth_min " << dmin << " depth_max " << dmax;
+  }
+  const int64_t num_d = options_.num_samples;
+  const int64_t padded_h = (height + 31) / 32 * 32, padded_w = (width + 31) / 32 * 32;
+  const auto device = conv_hidden_1->weight.device();
+  const auto fmt2d = options_.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
+  const auto fmt3d = options_.channels_last ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous;
+  auto cl = [&](const torch::Tensor& x) { return x.contiguous(x.dim() == 5 ? fmt3d : fmt2d); };
+  auto record = [&](const std::string& name, const torch::Tensor& x) {
+    if (trace != nullptr) (*trace)[name] = x.detach().contiguous().clone();
+  };
+
+  torch::Tensor imgs = images.to(device, torch::kFloat32).flatten(0, 1);  // (B·V, 3, H, W)
+  if (padded_h != height || padded_w != width) {
+    imgs = F::pad(imgs, F::PadFuncOptions({0, padded_w - width, 0, padded_h - height}).mode(torch::kReplicate));
+  }
+  imgs = cl(imgs);
+  const torch::Tensor proj_all = proj.to(device);
+  const torch::Tensor dmin = depth_min.to(device, torch::kFloat32).reshape({batch});
+  const torch::Tensor dmax = depth_max.to(device, torch::kFloat32).reshape({batch});
+
+  // ---- Features (all views as one batch, as Feature does with its view(B·V, ...)).
+  std::vector<torch::Tensor> features = feature->forward(imgs);
+  for (size_t k = 0; k < features.size(); ++k) {
+    features[k] = features[k].unflatten(0, {batch, num_views});
+    record("hook.feature#0.out" + std::to_string(k), features[k]);
+  }
+  std::vector<torch::Tensor> ref_feature;
+  for (const torch::Tensor& f : features) ref_feature.push_back(cl(f.select(1, 0)));
+  const torch::Tensor imgs5 = imgs.unflatten(0, {batch, num_views});
+
+  // ---- Stems, per view (view 0 first, as in the Python code).
+  torch::Tensor stem_2x;
+  std::vector<torch::Tensor> src_features;
+  for (int64_t v = 0; v < num_views; ++v) {
+    torch::Tensor s2 = stem_2->forward(cl(imgs5.select(1, v)));
+    torch::Tensor s4 = stem_4->forward(s2);
+    record("hook.stem_2#" + std::to_string(v) + ".out", s2);
+    record("hook.stem_4#" + std::to_string(v) + ".out", s4);
+    if (v == 0) {
+      stem_2x = s2;
+      ref_feature[0] = cl(torch::cat({ref_feature[0], s4}, 1));
+    } else {
+      src_features.push_back(cl(torch::cat({cl(features[0].select(1, v)), s4}, 1)));
+    }
+  }
+  features.clear();
+
+  // ---- Matching descriptors, L2-normalised over channels.
+  const torch::Tensor match_left = L2Normalize(desc->forward(conv->forward(ref_feature[0])));
+  std::vector<torch::Tensor> match_rights;
+  for (const torch::Tensor& src : src_features) match_rights.push_back(L2Normalize(desc->forward(conv->forward(src))));
+  src_features.clear();
+
+  // ---- Upsampling weights of the initial estimate.
+  torch::Tensor xspx = spx_4->forward(ref_feature[0]);
+  record("hook.spx_4#0.out", xspx);
+  xspx = spx_2->forward(xspx, stem_2x);
+  record("hook.spx_2#0.out", xspx);
+  xspx = spx->forward(xspx);
+  record("hook.spx#0.out", xspx);
+  const torch::Tensor spx_pred = torch::softmax(xspx, 1);
+
+  // ---- Cost volume: view-weighted average of per-view correlations (fp32 in the Python code too).
+  const int64_t h = match_left.size(2), w = match_left.size(3);
+  const torch::Tensor inv_min = (1.0 / dmin).view({batch, 1, 1, 1});
+  const torch::Tensor inv_max = (1.0 / dmax).view({batch, 1, 1, 1});
+  const torch::Tensor depth_samples = DepthInitialization(inv_min, inv_max, num_d, h, w);
+  const bool use_fused =
+      options_.cost_volume == CostVolumeMode::kFused ||
+      (options_.cost_volume == CostVolumeMode::kAuto && device.is_cpu() && !torch::GradMode::is_enabled());
+  if (use_fused) {
+    THROW_CHECK(device.is_cpu()) << "CostVolumeMode::kFused runs on CPU only";
+    THROW_CHECK(!torch::GradMode::is_enabled()) << "CostVolumeMode::kFused has no autograd; use kReference to train";
+  }
+  const torch::Tensor ref_proj = proj_all.select(1, 0);
+  torch::Tensor correlation_sum;
+  torch::Tensor view_weight_sum;
+  for (int64_t j = 0; j + 1 < num_views; ++j) {
+    const torch::Tensor rel = RelativeProjection(proj_all.select(1, j + 1), ref_proj).to(device);
+    torch::Tensor correlation =
+        use_fused ? GroupCorrelationFused(match_left, match_rights[j], rel, depth_samples)
+                  : GroupCorrelationReference(match_left, match_rights[j], rel, depth_samples, options_.depth_chunk);
+    const torch::Tensor view_weight = pixel_view_weight->forward(correlation).unsqueeze(1);  // (B,1,1,h,w)
+    record("hook.pixel_view_weight#" + std::to_string(j) + ".in0", correlation);
+    record("hook.pixel_view_weight#" + std::to_string(j) + ".out", view_weight.squeeze(1));
+    if (!correlation_sum.defined()) {
+      correlation_sum = correlation * view_weight;
+      view_weight_sum = view_weight + 1e-5;
+    } else {
+      correlation_sum = correlation_sum + correlation * view_weight;
+      view_weight_sum = view_weight_sum + view_weight;
+    }
+  }
+  match_rights.clear();
+  const torch::Tensor init_corr_volume = correlation_sum / view_weight_sum;  // (B,1,D,h,w)
+  correlation_sum = view_weight_sum = torch::Tensor();
+  record("hook.corr_stem#0.in0", init_corr_volume);
+
+  // ---- Regularisation: the geometry encoding volume.
+  torch::Tensor corr = corr_stem->forward(cl(init_corr_volume));
+  record("hook.corr_stem#0.out", corr);
+  corr = corr_feature_att->forward(corr, ref_feature[0]);
+  record("hook.corr_feature_att#0.out", corr);
+  const torch::Tensor regularized = cost_agg->forward(corr, ref_feature);  // (B,1,D,h,w)
+  corr = torch::Tensor();
+  record("hook.cost_agg#0.out", regularized);
+  const torch::Tensor gev = regularized.squeeze(1).contiguous();  // (B,D,h,w)
+
+  const torch::Tensor hidden_1 = conv_hidden_1->forward(cl(gev));
+  const torch::Tensor hidden_2 = conv_hidden_2->forward(hidden_1);
+  const torch::Tensor hidden_4 = conv_hidden_4->forward(hidden_2);
+  record("hook.conv_hidden_1#0.out", hidden_1);
+  record("hook.conv_hidden_2#0.out", hidden_2);
+  record("hook.conv_hidden_4#0.out", hidden_4);
+  std::vector<torch::Tensor> net = {torch::tanh(hidden_1), torch::tanh(hidden_2), torch::tanh(hidden_4)};
+
+  const torch::Tensor probability = torch::softmax(gev, 1);
+  const torch::Tensor index =
+      torch::arange(0, num_d, 1, probability.options()).view({1, num_d, 1, 1});
+  const torch::Tensor disp_init = torch::sum(index * probability, 1, true);  // (B,1,h,w) in 0..D−1
+
+  const CorrBlock1DCostVolume corr_fn(init_corr_volume, regularized, /*radius=*/4);
+
+  // ---- GRU iterations.
+  IGEVMVSOutput out;
+  const double scale = 1.0 / static_cast<double>(num_d - 1);
+  torch::Tensor disp = disp_init;
+  const bool keep_all = !test_mode || options_.keep_all_iterations;
+  for (int itr = 0; itr < options_.iterations; ++itr) {
+    disp = disp.detach();
+    const torch::Tensor lookup = cl(corr_fn(disp));
+    const bool traced = trace != nullptr && (itr == 0 || itr == options_.iterations - 1);
+    const std::string tag = "#" + std::to_string(itr);
+    if (traced) record("hook.update_block.encoder" + tag + ".in0", disp);
+    core::UpdateBlockOutput up = update_block->forward(std::move(net), {}, lookup, cl(disp));
+    net = std::move(up.net);
+    if (traced) {
+      for (size_t k = 0; k < net.size(); ++k) record("hook.update_block" + tag + ".out0." + std::to_string(k), net[k]);
+      record("hook.update_block" + tag + ".out1", up.mask_feat_4);
+      record("hook.update_block" + tag + ".out2", up.delta_disp);
+      record("hook.update_block.encoder" + tag + ".out",
+             update_block->encoder->forward(cl(disp), lookup));  // recomputed: the encoder output is internal
+    }
+    disp = disp + up.delta_disp;
+    if (!keep_all && itr < options_.iterations - 1) continue;
+    torch::Tensor disp_up = UpsampleDisp(disp, up.mask_feat_4, stem_2x) * scale;
+    out.indices.push_back(disp_up.narrow(2, 0, height).narrow(3, 0, width));
+  }
+  out.index = out.indices.back();
+  out.index_quarter = disp;
+  out.init_index = (core::ContextUpsample(disp_init, spx_pred).unsqueeze(1) * scale).narrow(2, 0, height).narrow(3, 0, width);
+
+  // ---- Metric depth and confidence.
+  out.depth = IndexToDepth(out.index, dmin, dmax);
+  {
+    torch::NoGradGuard no_grad;
+    const torch::Tensor dist = (index - disp.detach()).abs();  // (B,D,h,w)
+    const torch::Tensor mass = (probability.detach() * (dist <= options_.confidence_radius + 1e-6)).sum(1, true);
+    out.confidence = F::interpolate(mass, F::InterpolateFuncOptions()
+                                              .size(std::vector<int64_t>{padded_h, padded_w})
+                                              .mode(torch::kBilinear)
+                                              .align_corners(false))
+                         .narrow(2, 0, height)
+                         .narrow(3, 0, width)
+                         .clamp(0.0, 1.0);
+  }
+  return out;
+}
+
+torch::Tensor IndexToDepth(const torch::Tensor& index, const torch::Tensor& depth_min, const torch::Tensor& depth_max) {
+  const int64_t batch = index.size(0);
+  const torch::Tensor inv_min = (1.0 / depth_min.to(index.device(), torch::kFloat64)).reshape({batch, 1, 1, 1});
+  const torch::Tensor inv_max = (1.0 / depth_max.to(index.device(), torch::kFloat64)).reshape({batch, 1, 1, 1});
+  return (1.0 / (inv_max + index.to(torch::kFloat64) * (inv_min - inv_max))).to(torch::kFloat32);
+}
+
+torch::Tensor DepthToIndex(const torch::Tensor& depth, const torch::Tensor& depth_min, const torch::Tensor& depth_max) {
+  const int64_t batch = depth.size(0);
+  const torch::Tensor inv_min = (1.0 / depth_min.to(depth.device(), torch::kFloat32)).reshape({batch, 1, 1, 1});
+  const torch::Tensor inv_max = (1.0 / depth_max.to(depth.device(), torch::kFloat32)).reshape({batch, 1, 1, 1});
+  return (1.0 / (depth + 1e-5) - inv_max) / (inv_min - inv_max);
+}
+
+torch::Tensor QuarterResolutionProjection(const torch::Tensor& intrinsics, const torch::Tensor& extrinsics) {
+  THROW_CHECK(intrinsics.dim() == 4 && intrinsics.size(2) == 3 && intrinsics.size(3) == 3)
+      << "intrinsics must be (B,V,3,3), got " << intrinsics.sizes();
+  THROW_CHECK(extrinsics.dim() == 4 && extrinsics.size(2) == 4 && extrinsics.size(3) == 4 &&
+              extrinsics.size(0) == intrinsics.size(0) && extrinsics.size(1) == intrinsics.size(1))
+      << "extrinsics must be (B,V,4,4) matching the intrinsics, got " << extrinsics.sizes();
+  torch::Tensor k = intrinsics.clone();
+  k.narrow(2, 0, 2).mul_(0.25);
+  torch::Tensor proj = extrinsics.clone();
+  proj.narrow(2, 0, 3).narrow(3, 0, 4).copy_(torch::matmul(k, extrinsics.narrow(2, 0, 3).narrow(3, 0, 4)));
+  return proj;
+}
+
+}  // namespace igev::mvs

@@ -1,0 +1,15 @@
+# igev_mvs_net: the IGEV-MVS network (LibTorch + standard library + igev_core only).
+igev_add_library(NAME igev_mvs_net
+  SRCS
+    mvs_modules.h mvs_modules.cc
+    igev_mvs.h igev_mvs.cc
+  PUBLIC_LINK_LIBS igev_core)
+
+igev_add_test(NAME igev_mvs_modules_test CTEST_NAME mvs/mvs_modules_test
+  SRCS mvs_modules_test.cc
+  LINK_LIBS igev_mvs_net)
+
+igev_add_test(NAME igev_mvs_structure_test CTEST_NAME mvs/igev_mvs_structure_test
+  SRCS igev_mvs_structure_test.cc
+  LINK_LIBS igev_mvs_net)
+

@@ -1,0 +1,20 @@
+# igev_core: LibTorch layers shared by IGEV-Stereo and IGEV-MVS (submodule, update block, feature
+# backbone, resampling helpers, runtime settings). LibTorch + standard library + igev_base only;
+# links igev_state_dict (checkpoint loading) when that fragment is present.
+set(IGEV_CORE_STATE_DICT_LIB "")
+if(TARGET igev_state_dict)
+  set(IGEV_CORE_STATE_DICT_LIB igev_state_dict)
+endif()
+igev_add_library(NAME igev_core
+  SRCS
+    submodule.h submodule.cc
+    sampling.h sampling.cc
+    update.h update.cc
+    extractor.h extractor.cc
+    runtime.h runtime.cc
+    module_util.h module_util.cc
+  PUBLIC_LINK_LIBS igev_base ${TORCH_LIBRARIES} ${IGEV_CORE_STATE_DICT_LIB})
+
+igev_add_test(NAME igev_core_layers_test CTEST_NAME stereo/core/layers_test
+  SRCS layers_test.cc
+  LINK_LIBS igev_core)
