@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cfenv>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <numeric>
 #include <random>
@@ -56,6 +57,25 @@ void ShuffleWithSeed(std::vector<Eigen::Vector3d>* points, uint64_t seed) {
     std::swap((*points)[i - 1], (*points)[j]);
   }
 }
+
+// Wall and process CPU time since construction, "1.2s (CPU 2.3s)": shows how well a stage uses the
+// threads (and how much a busy machine slows it).
+class StageTimer {
+ public:
+  StageTimer() { Restart(); }
+  void Restart() {
+    wall_.Restart();
+    cpu_start_ = std::clock();
+  }
+  std::string Elapsed() const {
+    const double cpu = static_cast<double>(std::clock() - cpu_start_) / CLOCKS_PER_SEC;
+    return FormatDuration(wall_.ElapsedSeconds()) + " (CPU " + FormatDuration(cpu) + ")";
+  }
+
+ private:
+  Timer wall_;
+  std::clock_t cpu_start_ = 0;
+};
 
 }  // namespace
 
@@ -175,7 +195,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   DtuScanMetrics m;
   m.n_input = prediction.size();
   m.n_gt = gt.stl_points.size();
-  Timer timer;
+  StageTimer timer;
 
   // 1. Radius thinning.
   if (options.shuffle_seed >= 0) ShuffleWithSeed(&prediction, static_cast<uint64_t>(options.shuffle_seed));
@@ -189,7 +209,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   std::vector<Eigen::Vector3d>().swap(prediction);
   m.n_down = down.size();
   LOG_INFO << scan_name << ": thinned " << m.n_input << " -> " << m.n_down << " points (radius "
-           << options.downsample_density << ") in " << FormatDuration(timer.ElapsedSeconds());
+           << options.downsample_density << ") in " << timer.Elapsed();
   timer.Restart();
 
   // 2./3. Box and observation mask. The port casts BB to float32 and subtracts/adds the (float)
@@ -205,6 +225,9 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   }
   std::vector<Eigen::Vector3d> in_box, in_obs;
   std::vector<uint32_t> in_obs_down_index;  // position of each in-obs point among the down points
+  in_box.reserve(down.size());
+  in_obs.reserve(down.size());
+  in_obs_down_index.reserve(down.size());
   const int saved_rounding = std::fegetround();
   std::fesetround(FE_TONEAREST);  // np.around rounds half to even
   for (size_t k = 0; k < down.size(); ++k) {
@@ -222,7 +245,8 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   m.n_in_bb = in_box.size();
   m.n_in_obs = in_obs.size();
   LOG_INFO << scan_name << ": " << m.n_in_bb << " points in the box, " << m.n_in_obs
-           << " in the observation mask";
+           << " in the observation mask (" << timer.Elapsed() << ")";
+  timer.Restart();
   if (in_obs.empty()) {
     THROW_DATA_ERROR(source) << "no prediction point falls inside the observation mask of " << scan_name
                              << " (is the cloud in DTU world coordinates, mm?)";
@@ -235,7 +259,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
     d2s = stl_index.Distances(in_obs, options.num_threads);
   }
   LOG_INFO << scan_name << ": prediction -> STL distances (" << in_obs.size() << " queries, "
-           << m.n_gt << " STL points) in " << FormatDuration(timer.ElapsedSeconds());
+           << m.n_gt << " STL points) in " << timer.Elapsed();
   timer.Restart();
 
   // 4b. Completeness: above-plane STL points to the in-box points.
@@ -259,7 +283,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
     s2d = box_index.Distances(stl_above, options.num_threads);
   }
   LOG_INFO << scan_name << ": STL -> prediction distances (" << stl_above.size() << " queries, "
-           << in_box.size() << " points) in " << FormatDuration(timer.ElapsedSeconds());
+           << in_box.size() << " points) in " << timer.Elapsed();
 
   // Means and medians over distances < max_dist (dropped, not clamped).
   auto select = [&](const std::vector<double>& d) {

@@ -1,6 +1,7 @@
 #include "eval/point_search.h"
 
 #include <nanoflann.hpp>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <atomic>
@@ -8,6 +9,7 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <new>
 #include <thread>
 
 #include "io/base/check.h"
@@ -64,30 +66,67 @@ std::vector<uint32_t> AxisCells(const std::vector<Eigen::Vector3d>& points, int 
   return cells;
 }
 
-// Sorts in parallel: each thread sorts one slice, then slices are merged pairwise.
-void ParallelSort(std::vector<KeyIndex>* items, int num_threads) {
-  const size_t n = items->size();
+// A large, uninitialised array of trivially copyable values in anonymous memory backed by
+// transparent huge pages where the kernel allows it. The thinning touches several hundred MB of
+// fresh buffers for a DTU-size cloud; with 4 KiB pages the page faults (and std::vector's zeroing)
+// cost more than the algorithm itself on a virtual machine.
+template <typename T>
+class LargeArray {
+ public:
+  explicit LargeArray(size_t n) : size_(n) {
+    bytes_ = std::max<size_t>(1, (n * sizeof(T) + kHugePage - 1) / kHugePage) * kHugePage;
+    void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    madvise(p, bytes_, MADV_HUGEPAGE);  // advisory: ignored where THP is off
+    data_ = static_cast<T*>(p);
+  }
+  ~LargeArray() { munmap(data_, bytes_); }
+  LargeArray(const LargeArray&) = delete;
+  LargeArray& operator=(const LargeArray&) = delete;
+  T& operator[](size_t i) { return data_[i]; }
+  const T& operator[](size_t i) const { return data_[i]; }
+  T* data() { return data_; }
+  size_t size() const { return size_; }
+
+ private:
+  static constexpr size_t kHugePage = size_t{2} << 20;
+  T* data_ = nullptr;
+  size_t size_ = 0;
+  size_t bytes_ = 0;
+};
+
+// Sorts `items` in parallel: each thread sorts one slice, then slices are merged pairwise between
+// `items` and `scratch` (same size). Returns the buffer holding the result.
+KeyIndex* ParallelSort(KeyIndex* items, KeyIndex* scratch, size_t n, int num_threads) {
   const size_t parts = static_cast<size_t>(std::max(1, num_threads));
   if (parts == 1 || n < (1u << 16)) {
-    std::sort(items->begin(), items->end());
-    return;
+    std::sort(items, items + n);
+    return items;
   }
   std::vector<size_t> bounds(parts + 1);
   for (size_t p = 0; p <= parts; ++p) bounds[p] = n * p / parts;
   ParallelForChunks(parts, num_threads, 1, [&](size_t b, size_t e) {
-    for (size_t p = b; p < e; ++p) std::sort(items->begin() + bounds[p], items->begin() + bounds[p + 1]);
+    for (size_t p = b; p < e; ++p) std::sort(items + bounds[p], items + bounds[p + 1]);
   });
-  for (size_t width = 1; width < parts; width *= 2) {
-    std::vector<size_t> starts;
-    for (size_t p = 0; p + width < parts; p += 2 * width) starts.push_back(p);
-    ParallelForChunks(starts.size(), num_threads, 1, [&](size_t b, size_t e) {
-      for (size_t s = b; s < e; ++s) {
-        const size_t p = starts[s];
-        std::inplace_merge(items->begin() + bounds[p], items->begin() + bounds[p + width],
-                           items->begin() + bounds[std::min(parts, p + 2 * width)]);
+  KeyIndex* src = items;
+  KeyIndex* dst = scratch;
+  while (bounds.size() > 2) {
+    std::vector<size_t> merged;
+    for (size_t p = 0; p + 1 < bounds.size(); p += 2) merged.push_back(bounds[p]);
+    merged.push_back(n);
+    const size_t num_slices = bounds.size() - 1;
+    ParallelForChunks((num_slices + 1) / 2, num_threads, 1, [&](size_t b, size_t e) {
+      for (size_t m = b; m < e; ++m) {
+        const size_t lo = bounds[2 * m];
+        const size_t mid = bounds[std::min(2 * m + 1, num_slices)];
+        const size_t hi = bounds[std::min(2 * m + 2, num_slices)];
+        std::merge(src + lo, src + mid, src + mid, src + hi, dst + lo);
       }
     });
+    bounds = merged;
+    std::swap(src, dst);
   }
+  return src;
 }
 
 struct PointsAdaptor {
@@ -169,17 +208,32 @@ std::vector<uint32_t> GreedyRadiusThinning(const std::vector<Eigen::Vector3d>& p
   THROW_CHECK_LT(n, size_t{std::numeric_limits<uint32_t>::max()}) << "too many points";
   if (n == 0) return {};
   Eigen::Vector3d origin = points[0];
+  Eigen::Vector3d extent = points[0];
   for (const Eigen::Vector3d& p : points) {
     THROW_CHECK(p.allFinite()) << "non-finite point in the radius thinning";
     origin = origin.cwiseMin(p);
+    extent = extent.cwiseMax(p);
   }
   // Slightly larger than the radius so that rounding in the cell computation can never put two
   // points within the radius more than one cell apart.
   const double cell_size = radius * (1 + 1e-6);
   const double r2 = radius * radius;
 
-  std::vector<KeyIndex> items(n);
-  {
+  // 1. One 64-bit cell key per point, sorted with the point index.
+  LargeArray<KeyIndex> items(n);
+  const Eigen::Vector3d max_cell = ((extent - origin) / cell_size).array().floor();
+  if ((max_cell.array() + 1 <= kMaxCell).all()) {
+    ParallelForChunks(n, num_threads, 1 << 16, [&](size_t b, size_t e) {
+      for (size_t i = b; i < e; ++i) {
+        uint64_t key = 0;
+        for (int c = 0; c < 3; ++c) {
+          const uint64_t cell = static_cast<uint64_t>(std::floor((points[i][c] - origin[c]) / cell_size)) + 1;
+          key = (key << kBitsPerAxis) | cell;
+        }
+        items[i] = {key, static_cast<uint32_t>(i)};
+      }
+    });
+  } else {
     std::vector<uint32_t> cx = AxisCells(points, 0, origin[0], cell_size);
     std::vector<uint32_t> cy = AxisCells(points, 1, origin[1], cell_size);
     std::vector<uint32_t> cz = AxisCells(points, 2, origin[2], cell_size);
@@ -188,35 +242,42 @@ std::vector<uint32_t> GreedyRadiusThinning(const std::vector<Eigen::Vector3d>& p
       items[i].index = static_cast<uint32_t>(i);
     }
   }
-  ParallelSort(&items, num_threads);
+  LargeArray<KeyIndex> scratch(num_threads > 1 ? n : 0);
+  const KeyIndex* sorted = ParallelSort(items.data(), scratch.data(), n, num_threads);
 
-  // Points in cell order, with their position, cell and original index.
-  std::vector<Eigen::Vector3d> sorted_points(n);
-  std::vector<uint32_t> sorted_index(n), position(n), sorted_cell(n);
-  std::vector<uint64_t> cell_keys;
-  std::vector<uint32_t> cell_begin;
-  for (size_t p = 0; p < n; ++p) {
-    if (p == 0 || items[p].key != items[p - 1].key) {
-      cell_keys.push_back(items[p].key);
-      cell_begin.push_back(static_cast<uint32_t>(p));
+  // 2. Cells (unique keys) and the points in cell order: position, cell and original index.
+  size_t num_cells = 0;
+  for (size_t p = 0; p < n; ++p) num_cells += (p == 0 || sorted[p].key != sorted[p - 1].key);
+  LargeArray<uint64_t> cell_keys(num_cells);
+  LargeArray<uint32_t> cell_begin(num_cells + 1);
+  LargeArray<uint32_t> sorted_cell(n);
+  for (size_t p = 0, c = 0; p < n; ++p) {
+    if (p == 0 || sorted[p].key != sorted[p - 1].key) {
+      cell_keys[c] = sorted[p].key;
+      cell_begin[c] = static_cast<uint32_t>(p);
+      ++c;
     }
-    sorted_cell[p] = static_cast<uint32_t>(cell_keys.size() - 1);
+    sorted_cell[p] = static_cast<uint32_t>(c - 1);
   }
-  const size_t num_cells = cell_keys.size();
-  cell_begin.push_back(static_cast<uint32_t>(n));
+  cell_begin[num_cells] = static_cast<uint32_t>(n);
+  struct Xyz {
+    double v[3];
+  };
+  LargeArray<Xyz> sorted_points(n);
+  LargeArray<uint32_t> sorted_index(n), position(n);
   ParallelForChunks(n, num_threads, 1 << 16, [&](size_t b, size_t e) {
     for (size_t p = b; p < e; ++p) {
-      sorted_index[p] = items[p].index;
-      position[items[p].index] = static_cast<uint32_t>(p);
-      sorted_points[p] = points[items[p].index];
+      sorted_index[p] = sorted[p].index;
+      position[sorted[p].index] = static_cast<uint32_t>(p);
+      const Eigen::Vector3d& x = points[sorted[p].index];
+      sorted_points[p] = {{x[0], x[1], x[2]}};
     }
   });
-  std::vector<KeyIndex>().swap(items);
 
-  // For each cell and each of the 9 (dx, dy) neighbour columns, the range of sorted positions of the
-  // cells (cx+dx, cy+dy, cz-1..cz+1): contiguous because keys order z fastest. One monotone sweep per
-  // column offset.
-  std::vector<uint32_t> ranges(num_cells * 18);
+  // 3. For each cell and each of the 9 (dx, dy) neighbour columns, the range of sorted positions of
+  // the cells (cx+dx, cy+dy, cz-1..cz+1): contiguous because keys order z fastest. One monotone
+  // sweep per column offset.
+  LargeArray<uint32_t> ranges(num_cells * 18);
   ParallelForChunks(9, num_threads, 1, [&](size_t b, size_t e) {
     for (size_t d = b; d < e; ++d) {
       const int64_t dx = static_cast<int64_t>(d / 3) - 1;
@@ -235,30 +296,32 @@ std::vector<uint32_t> GreedyRadiusThinning(const std::vector<Eigen::Vector3d>& p
     }
   });
 
-  // The greedy pass itself is sequential by definition (each decision depends on earlier ones).
-  std::vector<uint8_t> alive(n, 1);
+  // 4. The greedy pass itself is sequential by definition (each decision depends on earlier ones).
+  // `removed` is indexed by sorted position (fresh anonymous memory reads as zero).
+  LargeArray<uint8_t> removed(n);
   for (size_t i = 0; i < n; ++i) {
     const uint32_t p = position[i];
-    if (!alive[p]) continue;
-    const Eigen::Vector3d& x = sorted_points[p];
+    if (removed[p]) continue;
+    const double* x = sorted_points[p].v;
     const uint32_t* cell_ranges = &ranges[size_t{sorted_cell[p]} * 18];
     for (int d = 0; d < 9; ++d) {
       const uint32_t end = cell_ranges[2 * d + 1];
       for (uint32_t q = cell_ranges[2 * d]; q < end; ++q) {
-        if (!alive[q] || sorted_index[q] <= i) continue;
-        const double ex = x[0] - sorted_points[q][0];
+        if (removed[q] || sorted_index[q] <= i) continue;
+        const double* y = sorted_points[q].v;
+        const double ex = x[0] - y[0];
         double d2 = ex * ex;
-        const double ey = x[1] - sorted_points[q][1];
+        const double ey = x[1] - y[1];
         d2 += ey * ey;
-        const double ez = x[2] - sorted_points[q][2];
+        const double ez = x[2] - y[2];
         d2 += ez * ez;
-        if (d2 <= r2) alive[q] = 0;
+        if (d2 <= r2) removed[q] = 1;
       }
     }
   }
   std::vector<uint32_t> kept;
   for (size_t i = 0; i < n; ++i) {
-    if (alive[position[i]]) kept.push_back(static_cast<uint32_t>(i));
+    if (!removed[position[i]]) kept.push_back(static_cast<uint32_t>(i));
   }
   return kept;
 }
