@@ -12,9 +12,11 @@ namespace igev::testing {
 namespace fs = std::filesystem;
 namespace {
 
+// Leaked on purpose: the Cleaner below runs at exit and must still see the list (a function-local
+// static vector could be destroyed before it).
 std::vector<std::string>& DirsToRemove() {
-  static std::vector<std::string> dirs;
-  return dirs;
+  static auto* dirs = new std::vector<std::string>;
+  return *dirs;
 }
 
 struct Cleaner {
