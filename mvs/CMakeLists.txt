@@ -4,3 +4,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/net.cmake OPTIONAL)
 if(NOT IGEV_NETWORK_ONLY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/CMakeLists.txt)
   add_subdirectory(pipeline)
 endif()
+# igev_training: the C++ trainer for both networks (losses, schedules, datasets, checkpoints).
+if(NOT IGEV_NETWORK_ONLY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/training/CMakeLists.txt)
+  add_subdirectory(training)
+endif()
