@@ -1,5 +1,6 @@
 # igev_io: readers and writers of every file format the pipeline touches (no LibTorch).
-# Open3D stays PRIVATE: its headers are only included by point_cloud.cc (ASCII PLY reading).
+# PLY is hand-written (see point_cloud.cc for why); Open3D is only linked by the PLY test, which
+# checks that files cross between Open3D and igev_io in both directions.
 igev_add_library(NAME igev_io
   SRCS
     colmap_model.h colmap_model.cc colmap_model_text.cc
@@ -7,8 +8,7 @@ igev_add_library(NAME igev_io
     depth_io.h depth_io.cc
     image_io.h image_io.cc
     point_cloud.h point_cloud.cc ply_format.h ply_format.cc
-  PUBLIC_LINK_LIBS igev_base Eigen3::Eigen ${OpenCV_LIBS}
-  PRIVATE_LINK_LIBS Open3D::Open3D)
+  PUBLIC_LINK_LIBS igev_base Eigen3::Eigen ${OpenCV_LIBS})
 target_include_directories(igev_io PUBLIC ${OpenCV_INCLUDE_DIRS})
 
 igev_add_test(NAME io_base_test CTEST_NAME io/base_test SRCS base_test.cc LINK_LIBS igev_base)
@@ -21,4 +21,4 @@ igev_add_test(NAME io_depth_io_test CTEST_NAME io/depth_io_test SRCS depth_io_te
 igev_add_test(NAME io_image_io_test CTEST_NAME io/image_io_test SRCS image_io_test.cc
   LINK_LIBS igev_io LABELS data)
 igev_add_test(NAME io_point_cloud_test CTEST_NAME io/point_cloud_test SRCS point_cloud_test.cc
-  LINK_LIBS igev_io LABELS data)
+  LINK_LIBS igev_io Open3D::Open3D LABELS data)

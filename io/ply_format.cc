@@ -1,6 +1,7 @@
 #include "io/ply_format.h"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -86,14 +87,15 @@ double LoadDouble(const uint8_t* p, PlyType type, bool swap) {
 
 // Colour channel to a byte: integer types are taken as 0..255 (ushort as 0..65535), floating
 // types as 0..1, as MeshLab and Open3D do.
-uint8_t ColorByte(const uint8_t* p, PlyType type, bool swap) {
-  const double v = LoadDouble(p, type, swap);
+uint8_t ColorFromValue(double v, PlyType type) {
   double scaled = v;
   if (type == PlyType::kFloat32 || type == PlyType::kFloat64) scaled = v * 255.0;
   if (type == PlyType::kUInt16) scaled = v / 257.0;
   if (!std::isfinite(scaled)) return 0;
   return static_cast<uint8_t>(std::lround(std::clamp(scaled, 0.0, 255.0)));
 }
+
+uint8_t ColorByte(const uint8_t* p, PlyType type, bool swap) { return ColorFromValue(LoadDouble(p, type, swap), type); }
 
 int FindProperty(const PlyElement& element, std::initializer_list<const char*> names) {
   for (size_t i = 0; i < element.properties.size(); ++i) {
@@ -137,6 +139,92 @@ std::string FormatFloat(float value) {
   THROW_CHECK(ec == std::errc());
   return std::string(buf, ptr);
 }
+
+// Indices of the vertex properties we use; -1 where absent.
+struct VertexLayout {
+  int x, y, z, nx, ny, nz, r, g, b;
+  bool has_normals() const { return nx >= 0 && ny >= 0 && nz >= 0; }
+  bool has_colors() const { return r >= 0 && g >= 0 && b >= 0; }
+};
+
+VertexLayout FindVertexLayout(const PlyElement& element, const std::string& source) {
+  VertexLayout l;
+  l.x = FindProperty(element, {"x"});
+  l.y = FindProperty(element, {"y"});
+  l.z = FindProperty(element, {"z"});
+  if (l.x < 0 || l.y < 0 || l.z < 0) THROW_DATA_ERROR(source) << "vertex element lacks x, y or z";
+  l.nx = FindProperty(element, {"nx"});
+  l.ny = FindProperty(element, {"ny"});
+  l.nz = FindProperty(element, {"nz"});
+  l.r = FindProperty(element, {"red", "r", "diffuse_red"});
+  l.g = FindProperty(element, {"green", "g", "diffuse_green"});
+  l.b = FindProperty(element, {"blue", "b", "diffuse_blue"});
+  for (int idx : {l.x, l.y, l.z, l.nx, l.ny, l.nz, l.r, l.g, l.b}) {
+    if (idx >= 0 && element.properties[idx].is_list) {
+      THROW_DATA_ERROR(source) << "vertex property '" << element.properties[idx].name << "' is a list";
+    }
+  }
+  return l;
+}
+
+int FaceIndexProperty(const PlyElement& element, const std::string& source) {
+  const int indices = FindProperty(element, {"vertex_indices", "vertex_index"});
+  if (indices < 0 || !element.properties[indices].is_list) {
+    THROW_DATA_ERROR(source) << "face element lacks a vertex_indices list";
+  }
+  return indices;
+}
+
+// Appends the fan triangulation of a polygon, checking its size and indices.
+void AddPolygon(const std::vector<double>& polygon, uint64_t face, std::vector<Eigen::Vector3i>* triangles,
+                const std::string& source) {
+  if (polygon.size() < 3) THROW_DATA_ERROR(source) << "face " << face << " has " << polygon.size() << " vertices";
+  for (double index : polygon) {
+    if (!(index >= 0 && index <= 2147483647.0) || index != std::floor(index)) {
+      THROW_DATA_ERROR(source) << "face " << face << " has invalid vertex index " << index;
+    }
+  }
+  for (size_t k = 1; k + 1 < polygon.size(); ++k) {
+    triangles->emplace_back(static_cast<int>(polygon[0]), static_cast<int>(polygon[k]), static_cast<int>(polygon[k + 1]));
+  }
+}
+
+void CheckFaceIndices(const PlyData& data, const std::string& source) {
+  const int num_vertices = static_cast<int>(data.vertices.size());
+  for (size_t f = 0; f < data.triangles.size(); ++f) {
+    if (data.triangles[f].maxCoeff() >= num_vertices) {
+      THROW_DATA_ERROR(source) << "face " << f << " references vertex " << data.triangles[f].maxCoeff() << " of "
+                               << num_vertices;
+    }
+  }
+}
+
+// Whitespace-separated numbers of an ASCII PLY body.
+class AsciiTokens {
+ public:
+  AsciiTokens(const uint8_t* begin, const uint8_t* end, const std::string& source)
+      : p_(reinterpret_cast<const char*>(begin)), end_(reinterpret_cast<const char*>(end)), source_(source) {}
+
+  double Next(const std::string& element) {
+    while (p_ < end_ && std::isspace(static_cast<unsigned char>(*p_))) ++p_;
+    if (p_ >= end_) THROW_DATA_ERROR(source_) << "truncated: element '" << element << "' runs past the end of the file";
+    const char* start = p_;
+    while (p_ < end_ && !std::isspace(static_cast<unsigned char>(*p_))) ++p_;
+    double value = 0;
+    const auto [ptr, ec] = std::from_chars(start, p_, value);
+    if (ec != std::errc() || ptr != p_) {
+      THROW_DATA_ERROR(source_) << "bad number '" << std::string(start, std::min<size_t>(p_ - start, 32))
+                                << "' in element '" << element << "'";
+    }
+    return value;
+  }
+  size_t remaining() const { return static_cast<size_t>(end_ - p_); }
+
+ private:
+  const char* p_;
+  const char* end_;
+  const std::string& source_;
+};
 
 }  // namespace
 
@@ -244,20 +332,11 @@ PlyData DecodeBinaryPly(const uint8_t* data, size_t size, const PlyHeader& heade
     if (fixed && element.count > 0) RecordLayout(p, end, element, swap, &offsets, source);
 
     if (element.name == "vertex") {
-      const int x = FindProperty(element, {"x"}), y = FindProperty(element, {"y"}), z = FindProperty(element, {"z"});
-      if (x < 0 || y < 0 || z < 0) THROW_DATA_ERROR(source) << "vertex element lacks x, y or z";
-      const int nx = FindProperty(element, {"nx"}), ny = FindProperty(element, {"ny"}),
-                nz = FindProperty(element, {"nz"});
-      const int r = FindProperty(element, {"red", "r", "diffuse_red"}),
-                g = FindProperty(element, {"green", "g", "diffuse_green"}),
-                b = FindProperty(element, {"blue", "b", "diffuse_blue"});
-      const bool has_normals = nx >= 0 && ny >= 0 && nz >= 0;
-      const bool has_colors = r >= 0 && g >= 0 && b >= 0;
-      for (int idx : {x, y, z, nx, ny, nz, r, g, b}) {
-        if (idx >= 0 && element.properties[idx].is_list) {
-          THROW_DATA_ERROR(source) << "vertex property '" << element.properties[idx].name << "' is a list";
-        }
-      }
+      const VertexLayout layout = FindVertexLayout(element, source);
+      const int x = layout.x, y = layout.y, z = layout.z, nx = layout.nx, ny = layout.ny, nz = layout.nz,
+                r = layout.r, g = layout.g, b = layout.b;
+      const bool has_normals = layout.has_normals();
+      const bool has_colors = layout.has_colors();
       const auto& props = element.properties;
       const size_t n = static_cast<size_t>(element.count);
       out.vertices.resize(n);
@@ -293,28 +372,20 @@ PlyData DecodeBinaryPly(const uint8_t* data, size_t size, const PlyHeader& heade
         p += length;
       }
     } else if (element.name == "face") {
-      const int indices = FindProperty(element, {"vertex_indices", "vertex_index"});
-      if (indices < 0 || !element.properties[indices].is_list) {
-        THROW_DATA_ERROR(source) << "face element lacks a vertex_indices list";
-      }
+      const int indices = FaceIndexProperty(element, source);
       const PlyProperty& prop = element.properties[indices];
       const size_t item = TypeSize(prop.type);
       out.triangles.reserve(static_cast<size_t>(element.count));
-      std::vector<int> polygon;
+      std::vector<double> polygon;
       for (uint64_t f = 0; f < element.count; ++f) {
         const size_t length = RecordLayout(p, end, element, swap, &offsets, source);
         const uint8_t* list = p + offsets[indices];
         const size_t n = static_cast<size_t>(LoadDouble(list, prop.count_type, swap));
-        if (n < 3) THROW_DATA_ERROR(source) << "face " << f << " has " << n << " vertices";
         polygon.resize(n);
         for (size_t k = 0; k < n; ++k) {
-          const double index = LoadDouble(list + TypeSize(prop.count_type) + k * item, prop.type, swap);
-          if (!(index >= 0 && index <= 2147483647.0)) {
-            THROW_DATA_ERROR(source) << "face " << f << " has invalid vertex index " << index;
-          }
-          polygon[k] = static_cast<int>(index);
+          polygon[k] = LoadDouble(list + TypeSize(prop.count_type) + k * item, prop.type, swap);
         }
-        for (size_t k = 1; k + 1 < n; ++k) out.triangles.emplace_back(polygon[0], polygon[k], polygon[k + 1]);
+        AddPolygon(polygon, f, &out.triangles, source);
         p += length;
       }
     } else {
@@ -326,13 +397,68 @@ PlyData DecodeBinaryPly(const uint8_t* data, size_t size, const PlyHeader& heade
       }
     }
   }
-  const int num_vertices = static_cast<int>(out.vertices.size());
-  for (size_t f = 0; f < out.triangles.size(); ++f) {
-    if (out.triangles[f].maxCoeff() >= num_vertices) {
-      THROW_DATA_ERROR(source) << "face " << f << " references vertex " << out.triangles[f].maxCoeff() << " of "
-                               << num_vertices;
+  CheckFaceIndices(out, source);
+  return out;
+}
+
+PlyData DecodeAsciiPly(const uint8_t* data, size_t size, const PlyHeader& header, const std::string& source) {
+  THROW_CHECK(header.format == PlyFormat::kAscii);
+  AsciiTokens tokens(data + header.data_offset, data + size, source);
+  PlyData out;
+  std::vector<double> values, polygon;
+  for (const PlyElement& element : header.elements) {
+    const size_t num_props = element.properties.size();
+    if (num_props == 0 && element.count > 0) {
+      THROW_DATA_ERROR(source) << "element '" << element.name << "' has no properties";
+    }
+    // A record of k numbers needs at least 2k - 1 bytes: bounds the count before allocating.
+    if (num_props > 0 && element.count > (tokens.remaining() + 1) / (2 * num_props)) {
+      THROW_DATA_ERROR(source) << "truncated: element '" << element.name << "' declares " << element.count
+                               << " records, but only " << tokens.remaining() << " bytes remain";
+    }
+    const bool is_vertex = element.name == "vertex", is_face = element.name == "face";
+    VertexLayout layout{};
+    int indices = -1;
+    if (is_vertex) {
+      layout = FindVertexLayout(element, source);
+      out.vertices.reserve(static_cast<size_t>(element.count));
+    }
+    if (is_face) indices = FaceIndexProperty(element, source);
+    values.resize(num_props);
+    for (uint64_t i = 0; i < element.count; ++i) {
+      for (size_t k = 0; k < num_props; ++k) {
+        const PlyProperty& prop = element.properties[k];
+        values[k] = tokens.Next(element.name);
+        if (!prop.is_list) continue;
+        const double n = values[k];
+        if (!(n >= 0) || n != std::floor(n) || n > static_cast<double>(tokens.remaining())) {
+          THROW_DATA_ERROR(source) << "invalid list length " << n << " in element '" << element.name << "'";
+        }
+        polygon.resize(static_cast<size_t>(n));
+        for (double& v : polygon) v = tokens.Next(element.name);
+        if (static_cast<int>(k) == indices) AddPolygon(polygon, i, &out.triangles, source);
+      }
+      if (is_vertex) {
+        const Eigen::Vector3f v(static_cast<float>(values[layout.x]), static_cast<float>(values[layout.y]),
+                                static_cast<float>(values[layout.z]));
+        if (!v.allFinite()) {
+          THROW_DATA_ERROR(source) << "non-finite coordinates at vertex " << i << ": " << v.transpose();
+        }
+        out.vertices.push_back(v);
+        if (layout.has_normals()) {
+          out.normals.emplace_back(static_cast<float>(values[layout.nx]), static_cast<float>(values[layout.ny]),
+                                   static_cast<float>(values[layout.nz]));
+        }
+        if (layout.has_colors()) {
+          const auto& props = element.properties;
+          out.colors.push_back({ColorFromValue(values[layout.r], props[layout.r].type),
+                                ColorFromValue(values[layout.g], props[layout.g].type),
+                                ColorFromValue(values[layout.b], props[layout.b].type)});
+        }
+      }
     }
   }
+  CheckFaceIndices(out, source);
   return out;
 }
 

@@ -1,4 +1,4 @@
-// Internal: the PLY header model, a binary PLY decoder and a PLY writer, behind io/point_cloud.h.
+// Internal: the PLY header model, binary and ASCII PLY decoders and a PLY writer, behind io/point_cloud.h.
 //
 // PLY layout: "ply", "format ascii|binary_little_endian|binary_big_endian 1.0", any "comment" /
 // "obj_info" lines, then per element "element <name> <count>" followed by its properties
@@ -55,6 +55,9 @@ struct PlyData {
 // left before anything is allocated; truncation, unknown vertex references and non-finite
 // coordinates throw DataError naming `source`.
 PlyData DecodeBinaryPly(const uint8_t* data, size_t size, const PlyHeader& header, const std::string& source);
+
+// The same for an ASCII PLY (numbers separated by any whitespace).
+PlyData DecodeAsciiPly(const uint8_t* data, size_t size, const PlyHeader& header, const std::string& source);
 
 // Writes vertices (float32 x y z), optional float32 normals, optional uchar colours and, when
 // `with_faces`, a face element (uchar count, int indices), as binary little-endian or ASCII.

@@ -1,4 +1,7 @@
-// Point clouds and triangle meshes as plain structures of arrays, and their PLY I/O (via Open3D).
+// Point clouds and triangle meshes as plain structures of arrays, and their PLY I/O.
+// Reads binary (either endianness) and ASCII PLY, any numeric property types (colours as uchar, or
+// float in [0, 1]), polygon faces fan-triangulated; writes float32 x y z [nx ny nz] [uchar red green
+// blue] (+ face list uchar int vertex_indices), the layout of COLMAP's fused.ply. See io/ply_format.h.
 #pragma once
 
 #include <Eigen/Core>

@@ -15,6 +15,10 @@
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
+#include "open3d/geometry/PointCloud.h"
+#include "open3d/geometry/TriangleMesh.h"
+#include "open3d/io/PointCloudIO.h"
+#include "open3d/io/TriangleMeshIO.h"
 #include "tests/testing.h"
 
 namespace igev::io {
@@ -278,6 +282,20 @@ TEST(TriangleMeshPly, BadInput) {
       },
       "badface.ply");
   ExpectDataError([&] { ReadTriangleMeshPly(JoinPath(dir, "none.ply")); }, "none.ply");
+  // Malformed ASCII face lists (Open3D 0.16 crashes on these).
+  const std::string ascii_header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  for (const auto& [face, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"2 0 1\n", "has 2 vertices"},
+           {"4 0 1 2\n", "truncated"},
+           {"3 0 1 -2\n", "invalid vertex index"},
+           {"3 0 1 1.5\n", "invalid vertex index"},
+           {"99999999 0\n", "invalid list length"},
+           {"3 0 1 x\n", "bad number 'x'"}}) {
+    std::istringstream in(ascii_header + face);
+    ExpectDataError([&] { ReadTriangleMeshPly(in, "ascii.ply"); }, needle);
+  }
   // The same bad index in a binary file, and a binary face list cut short.
   TriangleMesh mesh = Tetrahedron(false, false);
   std::stringstream good;
@@ -322,6 +340,53 @@ TEST(TriangleMeshObj, WritesVerticesColorsAndOneBasedFaces) {
   TriangleMesh bad = Tetrahedron(false, false);
   bad.triangles.push_back({0, 1, 9});
   EXPECT_THROW(WriteTriangleMeshObj(JoinPath(dir, "bad.obj"), bad), Error);
+}
+
+// Files cross between Open3D (double coordinates, %g ASCII) and igev_io in both directions.
+TEST(PointCloudPly, InteroperatesWithOpen3D) {
+  const std::string dir = testing::CreateTestDir("ply_open3d");
+  const PointCloud cloud = RandomCloud(500, true, true, 21);
+  for (bool binary : {true, false}) {
+    // igev_io -> Open3D.
+    const std::string ours = JoinPath(dir, binary ? "ours_bin.ply" : "ours_ascii.ply");
+    WritePointCloudPly(ours, cloud, binary);
+    open3d::geometry::PointCloud o3d;
+    ASSERT_TRUE(open3d::io::ReadPointCloud(ours, o3d));
+    ASSERT_EQ(o3d.points_.size(), cloud.size());
+    ASSERT_TRUE(o3d.HasNormals() && o3d.HasColors());
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      ASSERT_EQ(o3d.points_[i].cast<float>(), cloud.points[i]) << i;
+      ASSERT_EQ(o3d.normals_[i].cast<float>(), cloud.normals[i]) << i;
+      ASSERT_NEAR(o3d.colors_[i].x() * 255.0, cloud.colors[i][0], 1e-6) << i;
+    }
+    // Open3D -> igev_io (double coordinates in binary; 6 significant digits in ASCII).
+    const std::string theirs = JoinPath(dir, binary ? "o3d_bin.ply" : "o3d_ascii.ply");
+    ASSERT_TRUE(open3d::io::WritePointCloud(theirs, o3d, open3d::io::WritePointCloudOption(!binary)));
+    const PointCloud back = ReadPointCloudPly(theirs);
+    ASSERT_EQ(back.size(), cloud.size());
+    ASSERT_TRUE(back.HasNormals() && back.HasColors());
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const float tol = binary ? 0.0f : 1e-5f * (1 + cloud.points[i].cwiseAbs().maxCoeff());
+      ASSERT_LE((back.points[i] - cloud.points[i]).cwiseAbs().maxCoeff(), tol) << i;
+      ASSERT_EQ(back.colors[i], cloud.colors[i]) << i;
+    }
+  }
+  // Meshes: ours -> Open3D -> ours.
+  TriangleMesh mesh;
+  mesh.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  mesh.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  mesh.vertex_colors = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {10, 20, 30}};
+  const std::string ours = JoinPath(dir, "mesh.ply");
+  WriteTriangleMeshPly(ours, mesh, true);
+  open3d::geometry::TriangleMesh o3d;
+  ASSERT_TRUE(open3d::io::ReadTriangleMesh(ours, o3d));
+  ASSERT_EQ(o3d.triangles_.size(), 4u);
+  EXPECT_EQ(o3d.triangles_[3], Eigen::Vector3i(1, 2, 3));
+  const std::string theirs = JoinPath(dir, "mesh_o3d.ply");
+  ASSERT_TRUE(open3d::io::WriteTriangleMesh(theirs, o3d));
+  const TriangleMesh back = ReadTriangleMeshPly(theirs);
+  EXPECT_EQ(back.triangles, mesh.triangles);
+  EXPECT_EQ(back.vertex_colors, mesh.vertex_colors);
 }
 
 // Reading speed of a 2M-point binary cloud (xyz + rgb, 30 MB). Process CPU time is measured, not
