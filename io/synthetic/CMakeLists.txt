@@ -18,3 +18,8 @@ igev_add_library(NAME igev_synthetic
     datasets.h mvs_dataset.cc stereo_dataset.cc demo_scene.cc
   PUBLIC_LINK_LIBS igev_io igev_base Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE_LINK_LIBS ${IGEV_EMBREE3_LIBRARY})
+
+foreach(name renderer warp stereo datasets)
+  igev_add_test(NAME synthetic_${name}_test CTEST_NAME synthetic/${name}_test SRCS ${name}_test.cc
+    LINK_LIBS igev_synthetic)
+endforeach()

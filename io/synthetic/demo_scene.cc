@@ -118,13 +118,17 @@ void GenerateDemoScene(const DemoSceneOptions& options) {
   scene_options.max_walls = 2;
   scene_options.min_object_size = 0.25f;
   scene_options.max_object_size = 0.8f;
+  const Eigen::Matrix3d K = IntrinsicsFromFov(options.width, options.height, 55);
+  const double cluster = scene_options.cluster_radius + 0.5 * scene_options.max_object_size;
+  const double distance = cluster / std::tan(std::atan(0.5 * options.height / K(1, 1))) * 0.95;
+  // Floor and walls reach beyond the camera ring, so no camera stands behind a wall.
+  scene_options.floor_size = static_cast<float>(2 * (distance + cluster));
   const Scene scene = GenerateTabletopScene(scene_options, bank, scene_rng);
   Rng rig_rng = root.Fork(2);
-  const Eigen::Matrix3d K = IntrinsicsFromFov(options.width, options.height, 55);
   RingRigOptions rig;
   rig.num_views = options.num_views;
   rig.min_elevation_deg = rig.max_elevation_deg = 32;
-  rig.radius = scene.radius / std::tan(std::atan(0.5 * options.height / K(1, 1))) * 0.95;
+  rig.radius = distance;
   rig.position_jitter = 0.02;
   rig.target_jitter = 0.02;
   const std::vector<PinholeCamera> cameras =

@@ -56,16 +56,21 @@ struct ScanContent {
 
 ScanContent MakeScan(const MvsSetOptions& options, TextureBank& bank, const Rng& scan_rng) {
   ScanContent scan;
-  Rng scene_rng = scan_rng.Fork(1);
-  scan.scene = GenerateTabletopScene(options.scene, bank, scene_rng);
   Rng rig_rng = scan_rng.Fork(2);
   const double fov = rig_rng.Uniform(options.min_fov_deg, options.max_fov_deg);
   const Eigen::Matrix3d K = IntrinsicsFromFov(options.width, options.height, fov);
-  // Distance at which the object cluster fills about 60-90% of the image height.
+  // Distance at which the object cluster fills about 60-90% of the image height (unscaled units).
   const double half_vfov = std::atan(0.5 * options.height / K(1, 1));
+  const double cluster = options.scene.cluster_radius + 0.5 * options.scene.max_object_size;
+  const double distance = cluster / std::tan(half_vfov) * rig_rng.Uniform(1.1, 1.6);
+  // Floor and walls reach beyond the cameras, so no camera stands behind a wall.
+  TabletopSceneOptions scene_options = options.scene;
+  scene_options.floor_size = std::max(scene_options.floor_size, static_cast<float>(2 * (distance + cluster)));
+  Rng scene_rng = scan_rng.Fork(1);
+  scan.scene = GenerateTabletopScene(scene_options, bank, scene_rng);
   RingRigOptions rig = options.rig;
   rig.num_views = options.num_views;
-  rig.radius = scan.scene.radius / std::tan(half_vfov) * rig_rng.Uniform(1.1, 1.6);
+  rig.radius = distance * options.scene.scale;
   scan.cameras = MakeRingRig(rig, scan.scene.focus.cast<double>(), options.width, options.height, K, rig_rng);
   return scan;
 }

@@ -91,7 +91,7 @@ SceneObject MakePlaneObject(float width, float height, const Eigen::Matrix3f& ro
   object.world_from_object = rotation;
   object.position = position;
   object.mapping = TextureMapping::kCube;
-  AssignTexture(&object, std::min(width, height) * static_cast<float>(rng.Uniform(0.25, 0.8)), bank, rng);
+  AssignTexture(&object, std::min(width, height) * static_cast<float>(rng.Uniform(0.1, 0.35)), bank, rng);
   return object;
 }
 

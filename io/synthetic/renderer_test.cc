@@ -1,0 +1,144 @@
+// Depth exactness of the ray-casting renderer against analytic surfaces, and its speed.
+#include "io/synthetic/renderer.h"
+
+#include <cmath>
+
+#include <Eigen/LU>
+#include <gtest/gtest.h>
+
+#include "io/base/logging.h"
+#include "io/base/progress.h"
+
+namespace igev::synthetic {
+namespace {
+
+std::shared_ptr<const Texture> FlatTexture() {
+  return std::make_shared<Texture>(cv::Mat(16, 16, CV_8UC3, cv::Scalar(128, 128, 128)), false, "procedural_flat");
+}
+
+SceneObject MakeObject(MeshData mesh, TextureMapping mapping) {
+  SceneObject object;
+  object.mesh = std::move(mesh);
+  object.mapping = mapping;
+  object.texture = FlatTexture();
+  return object;
+}
+
+PinholeCamera Camera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, int width = 320, int height = 240) {
+  PinholeCamera camera;
+  camera.width = width;
+  camera.height = height;
+  camera.K = IntrinsicsFromFov(width, height, 60);
+  camera.K(0, 2) += 3.3;  // an off-centre principal point, to catch convention slips
+  camera.cam_from_world = LookAt(eye, target, Eigen::Vector3d::UnitZ());
+  return camera;
+}
+
+TEST(Renderer, PlaneDepthIsExact) {
+  Scene scene;
+  scene.objects.push_back(MakeObject(MakePlane(40, 40), TextureMapping::kCube));  // z = 0
+  const Renderer renderer(scene);
+  const PinholeCamera camera = Camera({1.5, -4, 3}, {0, 0, 0});
+  const cv::Mat depth = renderer.RenderDepth(camera);
+  const Eigen::Matrix3d K_inv = camera.K.inverse();
+  const Eigen::Matrix3d R_t = camera.R().transpose();
+  const Eigen::Vector3d c = camera.Center();
+  int checked = 0;
+  double max_rel = 0;
+  for (int row = 0; row < depth.rows; ++row) {
+    for (int col = 0; col < depth.cols; ++col) {
+      const Eigen::Vector3d d = R_t * (K_inv * Eigen::Vector3d(col, row, 1));  // camera z = 1
+      if (d.z() >= 0) continue;                                               // ray misses the floor
+      const double z = -c.z() / d.z();                                        // z-depth of the hit
+      const Eigen::Vector3d hit = c + z * d;
+      if (std::abs(hit.x()) > 19.9 || std::abs(hit.y()) > 19.9) continue;
+      ASSERT_GT(depth.at<float>(row, col), 0) << row << "," << col;
+      max_rel = std::max(max_rel, std::abs(depth.at<float>(row, col) - z) / z);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, depth.rows * depth.cols / 2);
+  EXPECT_LT(max_rel, 2e-6) << "float32 ray casting should be exact to rounding";
+}
+
+TEST(Renderer, SphereDepthWithinTessellationError) {
+  constexpr int kSegments = 256;
+  constexpr double kRadius = 1.0;
+  Scene scene;
+  scene.objects.push_back(MakeObject(MakeSphere(kRadius, kSegments), TextureMapping::kSpherical));
+  const Renderer renderer(scene);
+  const PinholeCamera camera = Camera({0.3, -4, 0.5}, {0, 0, 0});
+  const cv::Mat depth = renderer.RenderDepth(camera);
+  const Eigen::Matrix3d K_inv = camera.K.inverse();
+  const Eigen::Matrix3d R_t = camera.R().transpose();
+  const Eigen::Vector3d c = camera.Center();
+  // The facets lie inside the sphere by at most 2 r (1 - cos(pi / segments)) along the normal.
+  const double chord = 2 * kRadius * (1 - std::cos(M_PI / kSegments));
+  int hits = 0, misses = 0;
+  for (int row = 0; row < depth.rows; ++row) {
+    for (int col = 0; col < depth.cols; ++col) {
+      const Eigen::Vector3d d = R_t * (K_inv * Eigen::Vector3d(col, row, 1));
+      // |c + z d|^2 = r^2
+      const double a = d.squaredNorm(), b = 2 * c.dot(d), q = c.squaredNorm() - kRadius * kRadius;
+      const double disc = b * b - 4 * a * q;
+      const float rendered = depth.at<float>(row, col);
+      if (disc <= 0) {
+        EXPECT_EQ(rendered, 0.0f);  // background stays empty
+        ++misses;
+        continue;
+      }
+      const double z = (-b - std::sqrt(disc)) / (2 * a);
+      const Eigen::Vector3d n = (c + z * d).normalized();
+      const double cos_view = std::abs(n.dot(d.normalized()));
+      if (cos_view < 0.3) continue;  // near the silhouette the facet error is amplified
+      ASSERT_GT(rendered, 0);
+      EXPECT_NEAR(rendered, z, chord / cos_view * 1.05 + 1e-5) << row << "," << col;
+      ++hits;
+    }
+  }
+  EXPECT_GT(hits, 2000);
+  EXPECT_GT(misses, 2000);
+}
+
+TEST(Renderer, SupersampledTraceKeepsExactCentreDepth) {
+  TextureBankOptions texture_options;
+  texture_options.size = 64;
+  TextureBank bank(texture_options);
+  Rng rng(5);
+  TabletopSceneOptions scene_options;
+  scene_options.min_objects = scene_options.max_objects = 6;
+  const Scene scene = GenerateTabletopScene(scene_options, bank, rng);
+  const Renderer renderer(scene);
+  const PinholeCamera camera = Camera({3, -3, 2.5}, {0, 0, 0.2}, 160, 120);
+  RenderOptions options;
+  options.supersample = 2;
+  const GeometryBuffer g = renderer.Trace(camera, options);
+  EXPECT_EQ(g.albedo.cols, 320);
+  EXPECT_EQ(g.depth.cols, 160);
+  const cv::Mat reference = renderer.RenderDepth(camera);
+  EXPECT_EQ(cv::norm(g.depth, reference, cv::NORM_INF), 0.0);
+  const cv::Mat radiance = renderer.Shade(g, RandomLighting(scene, false, rng), options);
+  EXPECT_EQ(radiance.size(), cv::Size(160, 120));
+  // Object ids agree with depth validity.
+  EXPECT_EQ(cv::countNonZero(g.object_ids >= 0), cv::countNonZero(g.depth > 0));
+}
+
+TEST(Renderer, RendersVgaViewFast) {
+  TextureBank bank(TextureBankOptions{});
+  Rng rng(7);
+  const Scene scene = GenerateTabletopScene(TabletopSceneOptions{}, bank, rng);
+  const Renderer renderer(scene);
+  const PinholeCamera camera = Camera({3, -3, 2.5}, {0, 0, 0.2}, 640, 480);
+  const Lighting lighting = RandomLighting(scene, false, rng);
+  renderer.Render(camera, lighting, RenderOptions{});  // warm-up
+  Timer timer;
+  const RenderedView view = renderer.Render(camera, lighting, RenderOptions{});
+  const double seconds = timer.ElapsedSeconds();
+  LOG_INFO << "640x480 view with shadows: " << seconds << " s (" << scene.num_triangles() << " triangles)";
+  EXPECT_GT(cv::countNonZero(view.depth > 0), 640 * 480 / 3);
+  // Well under a second on an idle 2-core machine; the bound leaves room for a loaded CI machine.
+  EXPECT_LT(seconds, 3.0);
+}
+
+}  // namespace
+}  // namespace igev::synthetic

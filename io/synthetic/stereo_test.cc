@@ -1,0 +1,94 @@
+// Stereo ground truth: in a generated Scene Flow-layout pair, the right image sampled at x - d
+// reproduces the left image, and the disparities span the requested range.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "io/base/file_util.h"
+#include "io/base/logging.h"
+#include "io/depth_io.h"
+#include "io/image_io.h"
+#include "io/synthetic/datasets.h"
+#include "tests/testing.h"
+
+namespace igev::synthetic {
+namespace {
+
+TEST(StereoSet, RightImageAtDisparityReproducesLeft) {
+  StereoSetOptions options;
+  options.output_dir = igev::testing::CreateTestDir("synthetic_stereo");
+  options.num_scenes = 1;
+  options.frames_per_scene = 2;
+  options.width = 320;
+  options.height = 240;
+  options.seed = 3;
+  options.scene.min_objects = options.scene.max_objects = 15;
+  options.textures.size = 256;
+  options.render.supersample = 1;
+  options.min_max_disparity = 60;
+  options.max_max_disparity = 90;
+  GenerateStereoSet(options);
+  const std::string scene = options.output_dir + "/%s/TRAIN/A/0000/%s/0001.%s";
+  auto path = [&](const char* kind, const char* side, const char* ext) {
+    char buffer[512];
+    std::snprintf(buffer, sizeof(buffer), scene.c_str(), kind, side, ext);
+    return std::string(buffer);
+  };
+  for (const char* pass : {"frames_cleanpass", "frames_finalpass"}) {
+    EXPECT_TRUE(FileExists(path(pass, "left", "png")));
+    EXPECT_TRUE(FileExists(path(pass, "right", "png")));
+  }
+  EXPECT_TRUE(FileExists(options.output_dir + "/camera_data/TRAIN/A/0000/camera_data.txt"));
+  const cv::Mat left = io::ReadImageRgb(path("frames_cleanpass", "left", "png"));
+  const cv::Mat right = io::ReadImageRgb(path("frames_cleanpass", "right", "png"));
+  const cv::Mat disparity = io::ReadPfm(path("disparity", "left", "pfm"));
+  const cv::Mat right_disparity = io::ReadPfm(path("disparity", "right", "pfm"));
+  ASSERT_EQ(disparity.size(), left.size());
+  double max_disparity = 0, error_sum = 0;
+  int count = 0, occluded = 0;
+  for (int row = 0; row < left.rows; ++row) {
+    for (int col = 0; col < left.cols; ++col) {
+      const float d = disparity.at<float>(row, col);
+      ASSERT_TRUE(std::isfinite(d) && d > 0) << "every ray hits the room";
+      max_disparity = std::max<double>(max_disparity, d);
+      const double x = col - d;
+      const int x0 = static_cast<int>(std::floor(x));
+      if (x0 < 0 || x0 + 1 >= right.cols) continue;
+      // Visible in the right view: the right disparities around x - d agree (left-right check).
+      if (std::abs(right_disparity.at<float>(row, x0) - d) > 0.5f ||
+          std::abs(right_disparity.at<float>(row, x0 + 1) - d) > 0.5f) {
+        ++occluded;
+        continue;
+      }
+      const double f = x - x0;
+      for (int c = 0; c < 3; ++c) {
+        const double sample = (1 - f) * right.at<cv::Vec3b>(row, x0)[c] + f * right.at<cv::Vec3b>(row, x0 + 1)[c];
+        error_sum += std::abs(sample - left.at<cv::Vec3b>(row, col)[c]) / 3;
+      }
+      ++count;
+    }
+  }
+  const double mean_error = error_sum / count;
+  LOG_INFO << "stereo check: " << count << " matched pixels, " << occluded << " occluded, mean error " << mean_error
+           << " levels, max disparity " << max_disparity;
+  EXPECT_GT(count, left.rows * left.cols / 2);
+  EXPECT_LT(mean_error, 6.0);
+  EXPECT_GE(max_disparity, 59.9);
+  EXPECT_LE(max_disparity, 90.1);
+
+  // Control: a one-pixel shift of the disparity must make the error clearly larger.
+  double shifted_sum = 0;
+  int shifted_count = 0;
+  for (int row = 0; row < left.rows; ++row) {
+    for (int col = 0; col < left.cols; ++col) {
+      const int x = static_cast<int>(std::lround(col - disparity.at<float>(row, col))) - 2;
+      if (x < 0 || x >= right.cols) continue;
+      for (int c = 0; c < 3; ++c) shifted_sum += std::abs(right.at<cv::Vec3b>(row, x)[c] - left.at<cv::Vec3b>(row, col)[c]) / 3.0;
+      ++shifted_count;
+    }
+  }
+  EXPECT_GT(shifted_sum / shifted_count, 1.5 * mean_error);
+}
+
+}  // namespace
+}  // namespace igev::synthetic
