@@ -1,7 +1,7 @@
 // igev_mesh: screened Poisson surface reconstruction of a point cloud with density-based trimming.
 //
 //   igev_mesh --input fused.ply --output meshed-poisson.ply [--obj meshed-poisson.obj]
-//             [--depth 9] [--density-quantile 0.05] [--crop-margin 0.02]
+//             [--depth 9] [--density-quantile 0.05] [--outlier-quantile 0.01]
 // The cloud should carry normals (igev_fuse writes them); otherwise they are estimated from the
 // nearest neighbours. Exit status 1 on bad input (the message names the file); outputs are atomic.
 #include <CLI/CLI.hpp>
@@ -25,8 +25,11 @@ int main(int argc, char** argv) {
   app.add_flag("--linear-fit", options.linear_fit, "PoissonRecon --linearFit");
   app.add_option("--density-quantile", options.density_quantile,
                  "trim vertices whose density is below this quantile (0 = off; 0.1-0.2 for open scenes)");
-  app.add_option("--crop-margin", options.crop_margin,
-                 "drop vertices outside the cloud's bounding box + this fraction of its diagonal (<0 = off)");
+  app.add_option("--outlier-quantile", options.outlier_quantile,
+                 "robust bounds: per-axis quantiles [q, 1-q] of the points (0 = plain bounding box)");
+  app.add_option("--bounds-margin", options.bounds_margin,
+                 "robust bounds enlarged by this fraction of their diagonal; points and vertices outside are "
+                 "dropped (<0 = off)");
   app.add_option("--normal-neighbors", options.normal_neighbors, "k for normal estimation when the cloud has none");
   app.add_option("--threads", options.num_threads, "Poisson threads (0: all cores; default 1, OpenMP is slow on a busy machine)");
   CLI11_PARSE(app, argc, argv);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <thread>
 #include <vector>
 
@@ -19,6 +20,7 @@ bool MeshingOptions::Check() const {
   THROW_CHECK_GT(scale, 0);
   THROW_CHECK(density_quantile >= 0 && density_quantile < 1) << density_quantile;
   THROW_CHECK_GE(normal_neighbors, 3);
+  THROW_CHECK(outlier_quantile >= 0 && outlier_quantile < 0.5) << outlier_quantile;
   return true;
 }
 
@@ -31,20 +33,45 @@ io::TriangleMesh MeshPointCloud(const io::PointCloud& cloud, const MeshingOption
   st = MeshingStats();
   st.input_points = cloud.size();
 
-  open3d::geometry::PointCloud pcd;
-  pcd.points_.reserve(cloud.size());
-  for (const Eigen::Vector3f& p : cloud.points) pcd.points_.push_back(p.cast<double>());
-  if (cloud.HasColors()) {
-    pcd.colors_.reserve(cloud.size());
-    for (const auto& c : cloud.colors) pcd.colors_.emplace_back(c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
+  // Robust bounds of the input (see MeshingOptions::outlier_quantile).
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  if (options.bounds_margin >= 0) {
+    std::vector<float> values(cloud.size());
+    for (int axis = 0; axis < 3; ++axis) {
+      for (size_t i = 0; i < cloud.size(); ++i) values[i] = cloud.points[i][axis];
+      const size_t q = static_cast<size_t>(options.outlier_quantile * (cloud.size() - 1));
+      std::nth_element(values.begin(), values.begin() + q, values.end());
+      lo[axis] = values[q];
+      std::nth_element(values.begin(), values.begin() + (cloud.size() - 1 - q), values.end());
+      hi[axis] = values[cloud.size() - 1 - q];
+    }
+    const double margin = options.bounds_margin * (hi - lo).norm();
+    lo.array() -= margin;
+    hi.array() += margin;
   }
-  if (cloud.HasNormals()) {
-    pcd.normals_.reserve(cloud.size());
-    for (const Eigen::Vector3f& n : cloud.normals) pcd.normals_.push_back(n.cast<double>());
-  } else {
+  auto inside = [&](const Eigen::Vector3d& p) { return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all(); };
+
+  open3d::geometry::PointCloud pcd;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3d p = cloud.points[i].cast<double>();
+    if (!inside(p)) continue;
+    pcd.points_.push_back(p);
+    if (cloud.HasColors()) {
+      const auto& c = cloud.colors[i];
+      pcd.colors_.emplace_back(c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
+    }
+    if (cloud.HasNormals()) pcd.normals_.push_back(cloud.normals[i].cast<double>());
+  }
+  st.points_used = pcd.points_.size();
+  THROW_CHECK_GE(pcd.points_.size(), 3u) << "meshing: fewer than 3 points inside the robust bounds";
+  if (st.points_used < cloud.size()) {
+    LOG_INFO << "Meshing: " << cloud.size() - st.points_used << " far points outside the robust bounds dropped";
+  }
+  if (!cloud.HasNormals()) {
     LOG_INFO << "Meshing: estimating normals (" << options.normal_neighbors << " neighbours)";
     pcd.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(options.normal_neighbors));
-    pcd.OrientNormalsConsistentTangentPlane(std::min<size_t>(options.normal_neighbors, cloud.size() - 1));
+    pcd.OrientNormalsConsistentTangentPlane(std::min<size_t>(options.normal_neighbors, pcd.points_.size() - 1));
   }
 
   const int threads = options.num_threads > 0 ? options.num_threads
@@ -66,13 +93,8 @@ io::TriangleMesh MeshPointCloud(const io::PointCloud& cloud, const MeshingOption
       if (densities[i] < st.density_threshold) remove[i] = true;
     }
   }
-  if (options.crop_margin >= 0) {
-    const Eigen::Vector3d lo = pcd.GetMinBound(), hi = pcd.GetMaxBound();
-    const double margin = options.crop_margin * (hi - lo).norm();
-    for (size_t i = 0; i < mesh->vertices_.size(); ++i) {
-      const Eigen::Vector3d& v = mesh->vertices_[i];
-      if ((v.array() < lo.array() - margin).any() || (v.array() > hi.array() + margin).any()) remove[i] = true;
-    }
+  for (size_t i = 0; i < mesh->vertices_.size(); ++i) {
+    if (!inside(mesh->vertices_[i])) remove[i] = true;
   }
   mesh->RemoveVerticesByMask(remove);
   mesh->RemoveDegenerateTriangles();

@@ -24,9 +24,14 @@ struct MeshingOptions {
   // are removed with their triangles. 0 = off; Open3D's tutorial uses 0.01. Raise it (0.1..0.2) for
   // open scenes such as DTU, where Poisson closes the surface far from the data. [0, 1).
   double density_quantile = 0.05;
-  // Also removes vertices outside the input points' bounding box enlarged by this fraction of its
-  // diagonal (< 0 = off).
-  double crop_margin = 0.02;
+  // Robust bounds: per axis, the [q, 1 - q] quantiles of the input points, enlarged on each side by
+  // bounds_margin times the box's diagonal. Input points outside are dropped before the solve (the
+  // Poisson cube follows the samples' bounding box, so a few far outliers -- e.g. fused sky or
+  // floor-to-horizon pixels at 1e11 -- would leave the real scene a handful of cells), and mesh
+  // vertices outside are removed afterwards. q = 0 uses the plain bounding box; bounds_margin < 0
+  // disables both.
+  double outlier_quantile = 0.01;
+  double bounds_margin = 0.05;
   // Points without normals get normals from their normal_neighbors nearest neighbours (Open3D
   // EstimateNormals), oriented consistently over a tangent-plane graph. Fusion output has normals.
   int normal_neighbors = 30;
@@ -40,6 +45,7 @@ struct MeshingOptions {
 
 struct MeshingStats {
   size_t input_points = 0;
+  size_t points_used = 0;        // inside the robust bounds
   size_t poisson_vertices = 0;   // before trimming
   size_t poisson_triangles = 0;
   size_t vertices = 0;           // after trimming

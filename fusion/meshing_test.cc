@@ -110,7 +110,7 @@ TEST(Meshing, DensityTrimmingRemovesTheUnsupportedPart) {
   }
   MeshingOptions options;
   options.depth = 7;
-  options.crop_margin = -1;
+  options.bounds_margin = -1;
   options.density_quantile = 0;
   const io::TriangleMesh untrimmed = MeshPointCloud(half, options);
   options.density_quantile = 0.3;
@@ -127,6 +127,23 @@ TEST(Meshing, DensityTrimmingRemovesTheUnsupportedPart) {
   size_t near = 0;
   for (const auto& v : trimmed.vertices) near += std::abs(v.norm() - 1.0f) < 0.05f;
   EXPECT_GT(near, trimmed.vertices.size() * 9 / 10);
+}
+
+TEST(Meshing, FarOutliersDoNotSwallowTheResolution) {
+  io::PointCloud cloud = Sphere(6000, 1.0, Eigen::Vector3f::Zero(), true);
+  for (int k = 0; k < 10; ++k) {  // fused "horizon" points
+    cloud.points.emplace_back(1e9f * (k + 1), -5e8f, 3e9f);
+    cloud.normals.emplace_back(0, 0, 1);
+    cloud.colors.push_back({0, 0, 0});
+  }
+  MeshingOptions options;
+  options.depth = 7;
+  options.density_quantile = 0;
+  MeshingStats stats;
+  const io::TriangleMesh mesh = MeshPointCloud(cloud, options, &stats);
+  EXPECT_EQ(stats.points_used, 6000u);
+  EXPECT_GT(mesh.triangles.size(), 1000u);
+  ExpectNearSphere(mesh, 1.0, Eigen::Vector3f::Zero(), 0.03, 0.01);
 }
 
 TEST(Meshing, EstimatesNormalsWhenMissing) {
