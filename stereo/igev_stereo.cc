@@ -1,0 +1,288 @@
+#include "stereo/igev_stereo.h"
+
+#include <torch/cuda.h>
+
+#include <unordered_set>
+
+#include "io/base/check.h"
+#include "io/base/progress.h"
+#include "stereo/core/sampling.h"
+
+namespace igev::stereo {
+namespace nn = torch::nn;
+
+void IGEVStereoOptions::Check() const {
+  THROW_CHECK_GE(iterations, 1) << "IGEVStereoOptions.iterations";
+  THROW_CHECK(max_disp >= 32 && max_disp % 32 == 0)
+      << "IGEVStereoOptions.max_disp must be a positive multiple of 32 (the hourglass halves max_disp/4 three times), got "
+      << max_disp;
+  for (int64_t d : hidden_dims) THROW_CHECK_GT(d, 0) << "IGEVStereoOptions.hidden_dims";
+  THROW_CHECK_GE(corr_levels, 1) << "IGEVStereoOptions.corr_levels";
+  THROW_CHECK_GE(corr_radius, 0) << "IGEVStereoOptions.corr_radius";
+  THROW_CHECK(n_gru_layers >= 1 && n_gru_layers <= 3) << "IGEVStereoOptions.n_gru_layers must be 1..3, got " << n_gru_layers;
+  THROW_CHECK(!mixed_precision) << "IGEVStereoOptions.mixed_precision: only float32 inference is implemented";
+}
+
+namespace {
+
+nn::Conv2d Conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t padding, bool bias = true) {
+  return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(padding).bias(bias));
+}
+
+// stem_2 / stem_4 / spx_4: [BasicConv_IN(in→out, 3×3, stride), Conv2d(out→out, 3×3, bias=False), IN, ReLU].
+nn::Sequential Stem(int64_t in, int64_t out, int64_t stride) {
+  return nn::Sequential(core::BasicConvIN(core::ConvOpts(in, out, 3, stride, 1)), Conv(out, out, 3, 1, 1, false),
+                        core::InstanceNorm(), nn::ReLU());
+}
+
+nn::Sequential UpsampleHead() {
+  return nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1)));
+}
+
+// Wall-clock time of a stage, added to *slot when enabled (CUDA work is synchronised first).
+class StageTimer {
+ public:
+  StageTimer(bool enabled, const torch::Device& device) : enabled_(enabled), cuda_(device.is_cuda()) {}
+  void Lap(double* slot) {
+    if (!enabled_) return;
+    if (cuda_) torch::cuda::synchronize();
+    *slot += timer_.ElapsedSeconds();
+    timer_.Restart();
+  }
+
+ private:
+  bool enabled_, cuda_;
+  Timer timer_;
+};
+
+}  // namespace
+
+IGEVStereoImpl::IGEVStereoImpl(const IGEVStereoOptions& options) : options_(options) {
+  options_.Check();
+  const auto& hd = options_.hidden_dims;
+  const std::array<int64_t, 3> context_dims = hd;  // IGEVStereo: context_dims = args.hidden_dims
+  cnet = register_module("cnet", MultiBasicEncoder(hd, context_dims));
+  core::UpdateBlockOptions update;
+  update.cor_planes = options_.corr_levels * (2 * options_.corr_radius + 1) * (8 + 1);
+  update.hidden_dims = hd;
+  update.n_gru_layers = options_.n_gru_layers;
+  update.fused_gru = options_.fused_gru;
+  update_block = register_module("update_block", core::BasicMultiUpdateBlock(update));
+  context_zqr_convs = register_module("context_zqr_convs", nn::ModuleList());
+  for (int i = 0; i < options_.n_gru_layers; ++i) context_zqr_convs->push_back(Conv(context_dims[i], hd[i] * 3, 3, 1, 1));
+  core::FeatureOptions feature_options;
+  feature_options.stem_activation = core::StemActivation::kReLU6;  // act1(bn1(conv_stem(x)))
+  feature = register_module("feature", core::Feature(feature_options));
+  stem_2 = register_module("stem_2", Stem(3, 32, 2));
+  stem_4 = register_module("stem_4", Stem(32, 48, 2));
+  spx = register_module("spx", UpsampleHead());
+  spx_2 = register_module("spx_2", core::Conv2xIN(core::Conv2xOptions(24, 32)));
+  spx_4 = register_module("spx_4", Stem(96, 24, 1));
+  spx_2_gru = register_module("spx_2_gru", core::Conv2x(core::Conv2xOptions(32, 32)));
+  spx_gru = register_module("spx_gru", UpsampleHead());
+  conv = register_module("conv", core::BasicConvIN(core::ConvOpts(96, 96, 3, 1, 1)));
+  desc = register_module("desc", Conv(96, 96, 1, 1, 0));
+  corr_stem = register_module("corr_stem", core::BasicConv(core::ConvOpts(8, 8, 3, 1, 1, /*is_3d=*/true)));
+  corr_feature_att = register_module("corr_feature_att", core::FeatureAtt(8, 96));
+  cost_agg = register_module("cost_agg", core::Hourglass(8, 8));
+  classifier = register_module("classifier", nn::Conv3d(nn::Conv3dOptions(8, 1, 3).stride(1).padding(1).bias(false)));
+}
+
+void IGEVStereoImpl::set_iterations(int iterations) {
+  THROW_CHECK_GE(iterations, 1) << "iterations";
+  options_.iterations = iterations;
+}
+
+torch::Tensor IGEVStereoImpl::UpsampleDisp(const torch::Tensor& disp, const torch::Tensor& mask_feat_4,
+                                           const torch::Tensor& stem_2x) {
+  const torch::Tensor xspx = spx_2_gru->forward(mask_feat_4, stem_2x);
+  const torch::Tensor spx_pred = torch::softmax(spx_gru->forward(xspx), 1);
+  return core::ContextUpsample(disp * 4., spx_pred).unsqueeze(1);
+}
+
+IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch::Tensor& right, bool test_mode,
+                                         IGEVStereoTrace* trace) {
+  THROW_CHECK(left.dim() == 4 && left.size(1) == 3) << "left image must be (B,3,H,W), got " << left.sizes();
+  THROW_CHECK(left.sizes() == right.sizes()) << "left and right images differ in size: " << left.sizes() << " vs "
+                                             << right.sizes();
+  THROW_CHECK(left.size(0) >= 1 && left.size(2) >= 1 && left.size(3) >= 1) << "empty input " << left.sizes();
+  const int64_t batch = left.size(0);
+  const InputPadder padder(left.size(2), left.size(3), 32);
+  const auto device = desc->weight.device();
+  const bool training = is_training();
+  const auto fmt2d = options_.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
+  const auto fmt3d = options_.channels_last ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous;
+  auto cl = [&](const torch::Tensor& x) { return x.contiguous(x.dim() == 5 ? fmt3d : fmt2d); };
+  auto record = [&](const std::string& name, const torch::Tensor& x) {
+    if (trace != nullptr) (*trace)[name] = x.detach().contiguous().clone();
+  };
+  const bool fused = options_.volume_mode == VolumeMode::kFused ||
+                     (options_.volume_mode == VolumeMode::kAuto && device.is_cpu() && !torch::GradMode::is_enabled());
+  if (fused) {
+    THROW_CHECK(device.is_cpu()) << "VolumeMode::kFused runs on CPU only";
+    THROW_CHECK(!torch::GradMode::is_enabled()) << "VolumeMode::kFused has no autograd; use kReference to train";
+  }
+  timings_ = IGEVStereoTimings();
+  Timer total_timer;
+  StageTimer stage(timing_, device);
+
+  // ---- Normalisation 2·(x/255) − 1 of the padded 0..255 images (padding commutes with it).
+  auto normalise = [&](const torch::Tensor& image) {
+    return cl(padder.Pad(image.to(device, torch::kFloat32)).div(255.0).mul(2.0).sub(1.0));
+  };
+  const torch::Tensor image1 = normalise(left);
+  const torch::Tensor image2 = normalise(right);
+
+  // ---- Features. In training BatchNorm sees each image's batch alone, as the two Python calls;
+  // in eval the two calls are independent per sample, so one batched call gives the same numbers.
+  std::vector<torch::Tensor> features_left, features_right;
+  if (training) {
+    features_left = feature->forward(image1);
+    features_right = feature->forward(image2);
+  } else {
+    for (const torch::Tensor& f : feature->forward(torch::cat({image1, image2}, 0))) {
+      features_left.push_back(f.narrow(0, 0, batch));
+      features_right.push_back(f.narrow(0, batch, batch));
+    }
+  }
+  for (size_t k = 0; k < features_left.size(); ++k) {
+    record("hook.feature#0.out" + std::to_string(k), features_left[k]);
+    record("hook.feature#1.out" + std::to_string(k), features_right[k]);
+  }
+  // The stems and the matching head have only instance norms: batching left and right is exact.
+  const torch::Tensor stem_2xy = stem_2->forward(torch::cat({image1, image2}, 0));
+  const torch::Tensor stem_4xy = stem_4->forward(stem_2xy);
+  const torch::Tensor stem_2x = stem_2xy.narrow(0, 0, batch);
+  record("hook.stem_2#0.out", stem_2x);
+  record("hook.stem_4#0.out", stem_4xy.narrow(0, 0, batch));
+  record("hook.stem_2#1.out", stem_2xy.narrow(0, batch, batch));
+  record("hook.stem_4#1.out", stem_4xy.narrow(0, batch, batch));
+  features_left[0] = cl(torch::cat({features_left[0], stem_4xy.narrow(0, 0, batch)}, 1));
+  features_right[0] = cl(torch::cat({features_right[0], stem_4xy.narrow(0, batch, batch)}, 1));
+  for (size_t k = 1; k < features_left.size(); ++k) features_left[k] = cl(features_left[k]);
+  const torch::Tensor match = desc->forward(conv->forward(torch::cat({features_left[0], features_right[0]}, 0)));
+  const torch::Tensor match_left = match.narrow(0, 0, batch).to(torch::kFloat32);
+  const torch::Tensor match_right = match.narrow(0, batch, batch).to(torch::kFloat32);
+  features_right.clear();
+  stage.Lap(&timings_.features);
+
+  // ---- Group-wise correlation volume, regularisation, initial disparity.
+  const int64_t num_disp = options_.max_disp / 4;
+  torch::Tensor gwc_volume = fused ? BuildGwcVolumeFused(match_left, match_right, num_disp, 8)
+                                   : BuildGwcVolumeReference(match_left, match_right, num_disp, 8);
+  stage.Lap(&timings_.cost_volume);
+  gwc_volume = corr_stem->forward(cl(gwc_volume));
+  record("hook.corr_stem#0.out", gwc_volume);
+  gwc_volume = corr_feature_att->forward(gwc_volume, features_left[0]);
+  record("hook.corr_feature_att#0.out", gwc_volume);
+  const torch::Tensor geo_encoding_volume = cost_agg->forward(gwc_volume, features_left);
+  gwc_volume = torch::Tensor();
+  record("hook.cost_agg#0.out", geo_encoding_volume);
+  const torch::Tensor cls = classifier->forward(geo_encoding_volume);
+  record("hook.classifier#0.out", cls);
+  const torch::Tensor prob = torch::softmax(cls.squeeze(1), 1);
+  const torch::Tensor init_disp = DisparityRegression(prob);  // (B,1,h,w), 1/4-res pixels
+  stage.Lap(&timings_.aggregation);
+
+  // ---- Upsampling weights of the initial disparity (Python: only when not test_mode).
+  torch::Tensor spx_pred;
+  if (!test_mode) {
+    torch::Tensor xspx = spx_4->forward(features_left[0]);
+    record("hook.spx_4#0.out", xspx);
+    xspx = spx_2->forward(xspx, stem_2x);
+    record("hook.spx_2#0.out", xspx);
+    xspx = spx->forward(xspx);
+    record("hook.spx#0.out", xspx);
+    spx_pred = torch::softmax(xspx, 1);
+  }
+  features_left.clear();
+
+  // ---- Context network: hidden states (tanh) and per-level GRU context terms (relu → zqr conv).
+  const int n_layers = options_.n_gru_layers;
+  const ContextLevels cnet_list = cnet->forward(image1, n_layers);
+  std::vector<torch::Tensor> net_list;
+  std::vector<core::GruContext> context;
+  for (int i = 0; i < n_layers; ++i) {
+    record("hook.cnet#0.out" + std::to_string(i) + ".0", cnet_list[i][0]);
+    record("hook.cnet#0.out" + std::to_string(i) + ".1", cnet_list[i][1]);
+    net_list.push_back(cl(torch::tanh(cnet_list[i][0])));
+    const auto& zqr = context_zqr_convs[i]->as<nn::Conv2dImpl>();
+    const torch::Tensor czrq = zqr->forward(torch::relu(cnet_list[i][1]));
+    const int64_t chunk = zqr->options.out_channels() / 3;
+    core::GruContext c;
+    c.cz = cl(czrq.narrow(1, 0, chunk));
+    c.cr = cl(czrq.narrow(1, chunk, chunk));
+    c.cq = cl(czrq.narrow(1, 2 * chunk, chunk));
+    context.push_back(std::move(c));
+  }
+  stage.Lap(&timings_.context);
+
+  // ---- Combined geometry encoding volume (float32, outside autocast in the Python code).
+  const CombinedGeoEncodingVolume geo_fn(match_left, match_right, geo_encoding_volume.to(torch::kFloat32),
+                                         options_.corr_levels, options_.corr_radius);
+  stage.Lap(&timings_.geo_volume);
+
+  // ---- GRU iterations.
+  IGEVStereoOutput out;
+  const bool keep_all = !test_mode || options_.keep_all_iterations;
+  const int iters = options_.iterations;
+  torch::Tensor disp = init_disp;
+  for (int itr = 0; itr < iters; ++itr) {
+    disp = disp.detach();
+    const torch::Tensor geo_feat = cl(geo_fn(disp, fused));
+    stage.Lap(&timings_.lookup);
+    const bool traced = trace != nullptr && (itr == 0 || itr == iters - 1);
+    const std::string tag = "#" + std::to_string(itr);
+    if (traced) record("hook.update_block.encoder" + tag + ".in0", disp);
+    const torch::Tensor disp_in = cl(disp);
+    core::UpdateBlockOutput up = update_block->forward(std::move(net_list), context, geo_feat, disp_in,
+                                                       /*iter04=*/true, /*iter08=*/n_layers >= 2,
+                                                       /*iter16=*/n_layers == 3, /*update=*/false);
+    net_list = std::move(up.net);
+    const bool upsample = keep_all || itr == iters - 1;
+    // The update block's heads; mask_feat_4 only feeds the upsampling, so it is skipped when the
+    // prediction of this iteration is not upsampled (test mode), which changes no number.
+    const torch::Tensor delta_disp = update_block->disp_head->forward(net_list[0]);
+    torch::Tensor mask_feat_4;
+    if (upsample || traced) mask_feat_4 = update_block->mask_feat_4->forward(net_list[0]);
+    if (traced) {
+      for (size_t k = 0; k < net_list.size(); ++k) {
+        record("hook.update_block" + tag + ".out0." + std::to_string(k), net_list[k]);
+      }
+      record("hook.update_block" + tag + ".out1", mask_feat_4);
+      record("hook.update_block" + tag + ".out2", delta_disp);
+      // The encoder output is internal to the update block: recomputed for the trace.
+      record("hook.update_block.encoder" + tag + ".out", update_block->encoder->forward(disp_in, geo_feat));
+    }
+    disp = disp + delta_disp;
+    stage.Lap(&timings_.update);
+    if (!upsample) continue;
+    out.disparities.push_back(padder.Unpad(UpsampleDisp(disp, mask_feat_4, stem_2x)));
+    stage.Lap(&timings_.upsample);
+  }
+  out.disparity = out.disparities.back();
+  out.disparity_quarter = disp;
+  if (!test_mode) {
+    out.init_disparity = padder.Unpad(core::ContextUpsample(init_disp * 4., spx_pred.to(torch::kFloat32)).unsqueeze(1));
+    stage.Lap(&timings_.upsample);
+  }
+  timings_.total = total_timer.ElapsedSeconds();
+  return out;
+}
+
+std::vector<torch::Tensor> UniqueParameters(const torch::nn::Module& module) {
+  std::unordered_set<const void*> seen;
+  std::vector<torch::Tensor> out;
+  for (const torch::Tensor& p : module.parameters()) {
+    if (seen.insert(p.unsafeGetTensorImpl()).second) out.push_back(p);
+  }
+  return out;
+}
+
+int64_t CountUniqueParameters(const torch::nn::Module& module) {
+  int64_t n = 0;
+  for (const torch::Tensor& p : UniqueParameters(module)) n += p.numel();
+  return n;
+}
+
+}  // namespace igev::stereo

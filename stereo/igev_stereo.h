@@ -1,0 +1,147 @@
+// IGEV-Stereo in LibTorch: a port of the authors' IGEV-Stereo/core/igev_stereo.py (gangweiX/IGEV,
+// class IGEVStereo), number for number in float32. See ../shared/docs/igev_reference.md §1, §2, §4,
+// §7 and §10.
+//
+// Inputs of forward() (on the module's device; converted to float32):
+//   left, right  (B, 3, H, W) RGB in 0..255, as the authors' demo and evaluation feed them (the
+//                network normalises with 2·(x/255) − 1 itself). Any H, W ≥ 1: inputs that are not
+//                multiples of 32 are replicate-padded as the authors' InputPadder does
+//                (split [w//2, w−w//2, h//2, h−h//2]) and every output is cropped back to H × W,
+//                which is exactly the demo path pad → model → unpad.
+// Outputs (IGEVStereoOutput), full-resolution disparities (B, 1, H, W) float32 in pixels,
+// positive, left pixel x matching right pixel x − d:
+//   init_disparity  the soft-argmin of the geometry encoding volume, convex-upsampled ×4 (only
+//                   computed when test_mode is false, as in the Python code).
+//   disparities     one per GRU iteration when test_mode is false (the training output); in test
+//                   mode only the last one, unless keep_all_iterations.
+//   disparity       the final estimate (= disparities.back()).
+//   disparity_quarter  the final estimate at 1/4 resolution of the padded input, in 1/4-res pixels.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "stereo/core/extractor.h"
+#include "stereo/core/submodule.h"
+#include "stereo/core/update.h"
+#include "stereo/stereo_modules.h"
+
+namespace igev::stereo {
+
+// How the volumes (gwc volume, combined geometry lookup) are computed.
+enum class VolumeMode {
+  kAuto,       // kFused on CPU when autograd is off, else kReference.
+  kReference,  // tensor ops as the Python code; differentiable, any device.
+  kFused,      // CPU kernels without per-disparity / per-tap temporaries; inference only.
+};
+
+struct IGEVStereoOptions {
+  // GRU iterations. demo_imgs.py / evaluate_stereo.py --valid_iters 32; train_stereo.py
+  // --train_iters 22; save_disp.py (KITTI submission) 16.
+  int iterations = 32;
+  // --max_disp 192: the gwc volume has max_disp/4 disparities at 1/4 resolution. Must be a
+  // multiple of 32 (the 3-D hourglass halves D three times); the checkpoints assume 192.
+  int max_disp = 192;
+  // --hidden_dims 128 128 128 (also the context dims).
+  std::array<int64_t, 3> hidden_dims = {128, 128, 128};
+  // --corr_levels 2, --corr_radius 4: levels and half-width of the combined-volume lookup.
+  int corr_levels = 2;
+  int corr_radius = 4;
+  // --n_gru_layers 3 (1..3).
+  int n_gru_layers = 3;
+  // --mixed_precision: the authors' autocast. Only float32 is implemented on the CPU path
+  // (evaluate/demo default precision_dtype 'float32'); setting this throws in Check().
+  bool mixed_precision = false;
+  // Volume implementations (see VolumeMode).
+  VolumeMode volume_mode = VolumeMode::kAuto;
+  // Keep every iteration's upsampled prediction in test mode too (one upsampling each).
+  bool keep_all_iterations = false;
+  // Convolutions in channels-last memory format (oneDNN's fast CPU path).
+  bool channels_last = true;
+  // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
+  bool fused_gru = true;
+
+  // Throws igev::Error naming the bad field.
+  void Check() const;
+};
+
+struct IGEVStereoOutput {
+  torch::Tensor init_disparity;
+  std::vector<torch::Tensor> disparities;
+  torch::Tensor disparity;
+  torch::Tensor disparity_quarter;
+};
+
+// Named intermediates for parity tests, keyed like the fixtures' forward hooks
+// ("hook.<module>#<call>.out", ".in0", ".outJ", ".outJ.K"); update-block entries for the first and
+// the last iteration only.
+using IGEVStereoTrace = std::map<std::string, torch::Tensor>;
+
+// Wall-clock seconds per stage of the last forward() (for the benchmark), summed over iterations.
+struct IGEVStereoTimings {
+  double features = 0;       // feature network, stems, matching descriptors (both images)
+  double cost_volume = 0;    // gwc volume
+  double aggregation = 0;    // corr_stem, feature attention, hourglass, classifier, init disparity
+  double context = 0;        // context network, zqr convs, spx weights of the init disparity
+  double geo_volume = 0;     // all-pairs correlation and pyramids
+  double lookup = 0;         // combined-volume lookups (all iterations)
+  double update = 0;         // update block (all iterations)
+  double upsample = 0;       // convex upsampling of the predictions
+  double total = 0;
+};
+
+class IGEVStereoImpl : public torch::nn::Module {
+ public:
+  explicit IGEVStereoImpl(const IGEVStereoOptions& options = IGEVStereoOptions());
+
+  // test_mode as the Python forward's test_mode. In training (module.train(), test_mode=false)
+  // BatchNorm uses batch statistics and autograd flows through the iterations except through the
+  // disparity, which is detached at every iteration as in the authors' code. `trace`, if given,
+  // receives the intermediates the fixtures record (costs memory).
+  IGEVStereoOutput forward(const torch::Tensor& left, const torch::Tensor& right, bool test_mode = true,
+                           IGEVStereoTrace* trace = nullptr);
+
+  const IGEVStereoOptions& options() const { return options_; }
+  void set_iterations(int iterations);
+  // Times of the last forward() (synchronised per stage only when timing is enabled).
+  const IGEVStereoTimings& timings() const { return timings_; }
+  void set_timing(bool enabled) { timing_ = enabled; }
+
+  // Submodules in the Python registration order (state_dict order).
+  MultiBasicEncoder cnet{nullptr};
+  core::BasicMultiUpdateBlock update_block{nullptr};
+  torch::nn::ModuleList context_zqr_convs{nullptr};
+  core::Feature feature{nullptr};
+  torch::nn::Sequential stem_2{nullptr}, stem_4{nullptr};
+  torch::nn::Sequential spx{nullptr};
+  core::Conv2xIN spx_2{nullptr};
+  torch::nn::Sequential spx_4{nullptr};
+  core::Conv2x spx_2_gru{nullptr};
+  torch::nn::Sequential spx_gru{nullptr};
+  core::BasicConvIN conv{nullptr};
+  torch::nn::Conv2d desc{nullptr};
+  core::BasicConv corr_stem{nullptr};
+  core::FeatureAtt corr_feature_att{nullptr};
+  core::Hourglass cost_agg{nullptr};
+  torch::nn::Conv3d classifier{nullptr};
+
+ private:
+  torch::Tensor UpsampleDisp(const torch::Tensor& disp, const torch::Tensor& mask_feat_4, const torch::Tensor& stem_2x);
+  IGEVStereoOptions options_;
+  IGEVStereoTimings timings_;
+  bool timing_ = false;
+};
+TORCH_MODULE(IGEVStereo);
+
+// The module's parameters with aliased modules (cnet's norm3 = downsample.1) listed once, as
+// PyTorch's parameters() does: pass these, not module.parameters(), to optimisers and to
+// clip_grad_norm_, which would otherwise update or scale the shared tensors twice.
+std::vector<torch::Tensor> UniqueParameters(const torch::nn::Module& module);
+// Number of distinct parameter elements (12,598,114 for the released configuration).
+int64_t CountUniqueParameters(const torch::nn::Module& module);
+
+}  // namespace igev::stereo
