@@ -13,3 +13,9 @@ igev_add_test(NAME igev_mvs_structure_test CTEST_NAME mvs/igev_mvs_structure_tes
   SRCS igev_mvs_structure_test.cc
   LINK_LIBS igev_mvs_net)
 
+if(TARGET igev_state_dict)
+  igev_add_test(NAME igev_mvs_test CTEST_NAME mvs/igev_mvs_test
+    SRCS igev_mvs_test.cc
+    LINK_LIBS igev_mvs_net igev_state_dict
+    LABELS data)
+endif()

@@ -1,0 +1,232 @@
+// Parity of the IGEV-MVS port with the authors' PyTorch code, on CPU in float32, against
+// ../shared/fixtures/igev_mvs (see its README): strict checkpoint loading, every recorded
+// intermediate of case_a within 1e-4·max(1, max|x|), final outputs within 1e-4 absolute, case_b,
+// the timm 0.5.4 stem variant, and a wrong checkpoint rejected with named keys.
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <map>
+#include <iostream>
+#include <string>
+
+#include "io/base/check.h"
+#include "mvs/igev_mvs.h"
+#include "stereo/core/runtime.h"
+#include "stereo/core/state_dict.h"
+#include "tests/testing.h"
+
+namespace igev::mvs {
+namespace {
+
+using TensorMap = std::map<std::string, torch::Tensor>;
+
+float MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) {
+  return (a.to(torch::kFloat32) - b.to(torch::kFloat32)).abs().max().item<float>();
+}
+
+IGEVMVS LoadNet(const std::string& weights, const IGEVMVSOptions& options = IGEVMVSOptions()) {
+  IGEVMVS net(options);
+  core::LoadStateDictStrict(*net, core::LoadCheckpoint(weights, "module."), weights);
+  net->eval();
+  return net;
+}
+
+// Largest diff/tolerance seen by ExpectClose in this process (printed by the tests as margin).
+double worst_ratio = 0.0;
+std::string worst_name;
+
+// Compares one traced intermediate (relative: tolerance abs_tol·max(1, max|expected|)) or output
+// (absolute) with the fixture.
+void ExpectClose(const std::string& name, const torch::Tensor& actual, const torch::Tensor& expected, double abs_tol,
+                 bool relative) {
+  ASSERT_TRUE(actual.defined()) << name << " was not produced";
+  ASSERT_EQ(actual.sizes(), expected.sizes()) << name;
+  const double scale = relative ? std::max(1.0, expected.abs().max().item<double>()) : 1.0;
+  const double diff = MaxAbsDiff(actual, expected);
+  if (diff / (abs_tol * scale) > worst_ratio) {
+    worst_ratio = diff / (abs_tol * scale);
+    worst_name = name;
+  }
+  EXPECT_LE(diff, abs_tol * scale) << name << ": max |diff| " << diff << " (tolerance " << abs_tol * scale << ")";
+}
+
+class IGEVMVSParity : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    core::SetNumThreads();
+    worst_ratio = 0.0;
+    worst_name.clear();
+  }
+  void TearDown() override {
+    if (!worst_name.empty()) {
+      std::cerr << "worst diff/tolerance " << worst_ratio << " at " << worst_name << "\n";
+      RecordProperty("worst_ratio", std::to_string(worst_ratio) + " " + worst_name);
+    }
+  }
+};
+
+TEST_F(IGEVMVSParity, CaseAEveryIntermediate) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
+  IGEV_SHARED_OR_SKIP(case_a, "fixtures/igev_mvs/case_a.pt");
+  IGEVMVSOptions options;
+  options.iterations = 4;
+  IGEVMVS net = LoadNet(weights, options);
+  const TensorMap fx = core::LoadTensorFile(case_a);
+  torch::NoGradGuard no_grad;
+  IGEVMVSTrace trace;
+  const IGEVMVSOutput out = net->forward(fx.at("imgs"), fx.at("proj_level_2"), fx.at("depth_min"),
+                                         fx.at("depth_max"), /*test_mode=*/false, &trace);
+  int compared = 0;
+  for (const auto& [name, expected] : fx) {
+    if (name.rfind("hook.", 0) != 0) continue;
+    ASSERT_TRUE(trace.count(name)) << "no intermediate recorded for " << name;
+    ExpectClose(name, trace.at(name), expected, 1e-4, /*relative=*/true);
+    ++compared;
+  }
+  EXPECT_EQ(compared, 46);  // every hook.* entry of case_a.pt
+  ExpectClose("disp_init", out.init_index, fx.at("disp_init"), 1e-4, false);
+  ASSERT_EQ(out.indices.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    ExpectClose("pred_" + std::to_string(i), out.indices[i], fx.at("pred_" + std::to_string(i)), 1e-4, false);
+  }
+  // Test mode returns the last prediction only, the same numbers.
+  const IGEVMVSOutput test = net->forward(fx.at("imgs"), fx.at("proj_level_2"), fx.at("depth_min"), fx.at("depth_max"));
+  ASSERT_EQ(test.indices.size(), 1u);
+  ExpectClose("test_mode_out", test.index, fx.at("test_mode_out"), 1e-4, false);
+  // Depth and confidence are consistent with the index.
+  const torch::Tensor depth = test.depth;
+  EXPECT_GE(depth.min().item<float>(), 425.f * 0.99f);
+  EXPECT_LE(depth.max().item<float>(), 935.f * 1.01f);
+  EXPECT_GE(test.confidence.min().item<float>(), 0.f);
+  EXPECT_LE(test.confidence.max().item<float>(), 1.f);
+}
+
+TEST_F(IGEVMVSParity, CaseAReferenceCostVolumeWithDepthChunks) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
+  IGEV_SHARED_OR_SKIP(case_a, "fixtures/igev_mvs/case_a.pt");
+  IGEVMVSOptions options;
+  options.iterations = 4;
+  options.cost_volume = CostVolumeMode::kReference;
+  options.depth_chunk = 16;
+  options.channels_last = false;
+  options.fused_gru = false;
+  IGEVMVS net = LoadNet(weights, options);
+  const TensorMap fx = core::LoadTensorFile(case_a);
+  torch::NoGradGuard no_grad;
+  const IGEVMVSOutput out = net->forward(fx.at("imgs"), fx.at("proj_level_2"), fx.at("depth_min"), fx.at("depth_max"));
+  ExpectClose("test_mode_out", out.index, fx.at("test_mode_out"), 1e-4, false);
+}
+
+TEST_F(IGEVMVSParity, CaseBOutputs) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
+  IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_mvs/case_b.pt");
+  IGEVMVSOptions options;
+  options.iterations = 4;
+  options.keep_all_iterations = true;
+  IGEVMVS net = LoadNet(weights, options);
+  const TensorMap fx = core::LoadTensorFile(case_b);
+  torch::InferenceMode inference;
+  const IGEVMVSOutput out = net->forward(fx.at("imgs"), fx.at("proj_level_2"), fx.at("depth_min"), fx.at("depth_max"));
+  ExpectClose("disp_init", out.init_index, fx.at("disp_init"), 1e-4, false);
+  ASSERT_EQ(out.indices.size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    ExpectClose("pred_" + std::to_string(i), out.indices[i], fx.at("pred_" + std::to_string(i)), 1e-4, false);
+  }
+  ExpectClose("test_mode_out", out.index, fx.at("test_mode_out"), 1e-4, false);
+}
+
+TEST_F(IGEVMVSParity, Timm054StemVariantIsSelectableAndDistinct) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
+  IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_mvs_timm054/case_b.pt");
+  const TensorMap fx = core::LoadTensorFile(case_b);
+  IGEVMVSOptions options;
+  options.iterations = 4;
+  options.stem_activation = core::StemActivation::kNone;
+  IGEVMVS timm054 = LoadNet(weights, options);
+  options.stem_activation = core::StemActivation::kReLU6;
+  IGEVMVS relu6 = LoadNet(weights, options);
+  torch::NoGradGuard no_grad;
+  auto run = [&](IGEVMVS& net) {
+    return net->forward(fx.at("imgs"), fx.at("proj_level_2"), fx.at("depth_min"), fx.at("depth_max")).index;
+  };
+  const torch::Tensor expected = fx.at("test_mode_out");
+  const torch::Tensor a = run(timm054);
+  EXPECT_LE(MaxAbsDiff(a, expected), 1e-5) << "the timm 0.5.4 variant must match its fixture";
+  EXPECT_GT(MaxAbsDiff(run(relu6), expected), 1e-5) << "the default (ReLU6) variant must not match the timm 0.5.4 fixture";
+}
+
+TEST_F(IGEVMVSParity, WrongCheckpointFailsWithNamedKeys) {
+  IGEV_SHARED_OR_SKIP(stereo_weights, "fixtures/igev_stereo/weights.pth");
+  IGEVMVS net;
+  try {
+    core::LoadStateDictStrict(*net, core::LoadCheckpoint(stereo_weights, "module."), stereo_weights);
+    FAIL() << "the stereo checkpoint must not load into IGEV-MVS";
+  } catch (const igev::Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("weights.pth"), std::string::npos) << message;
+    EXPECT_NE(message.find("conv_hidden_1.weight"), std::string::npos) << "a missing MVS key is named";
+    EXPECT_NE(message.find("cnet."), std::string::npos) << "an unexpected stereo key is named";
+    EXPECT_NE(message.find("update_block.encoder.convc1.weight"), std::string::npos) << "a shape mismatch is named";
+  }
+}
+
+TEST_F(IGEVMVSParity, TrainingStepMatchesTheReference) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
+  IGEV_SHARED_OR_SKIP(case_b_path, "fixtures/igev_mvs/case_b.pt");
+  IGEV_SHARED_OR_SKIP(step_path, "fixtures/igev_mvs/train_step.pt");
+  const TensorMap inputs = core::LoadTensorFile(case_b_path);
+  const TensorMap fx = core::LoadTensorFile(step_path);
+  IGEVMVSOptions options;
+  options.iterations = 4;
+  options.channels_last = false;  // NCHW, as the Python run: the closest rounding (see below)
+  IGEVMVS net = LoadNet(weights, options);
+  net->train();
+  const torch::Tensor dmin = inputs.at("depth_min"), dmax = inputs.at("depth_max");
+  const IGEVMVSOutput out = net->forward(inputs.at("imgs"), inputs.at("proj_level_2"), dmin, dmax, /*test_mode=*/false);
+  // The authors' sequence_loss: L1 on the initial index + γ-weighted L1 over the iterations, γ' = 0.9^(15/(N−1)).
+  const torch::Tensor mask = fx.at("mask") > 0.5;
+  const torch::Tensor gt = DepthToIndex(fx.at("depth_gt"), dmin, dmax);
+  auto l1 = [&](const torch::Tensor& pred) { return (pred - gt).abs().masked_select(mask).mean(); };
+  const int n = static_cast<int>(out.indices.size());
+  const double gamma = std::pow(0.9, 15.0 / (n - 1));
+  torch::Tensor loss = l1(out.init_index);
+  for (int i = 0; i < n; ++i) loss = loss + std::pow(gamma, n - 1 - i) * l1(out.indices[i]);
+  EXPECT_NEAR(loss.item<float>(), fx.at("loss").item<float>(), 1e-4);
+  loss.backward();
+  const double norm = torch::nn::utils::clip_grad_norm_(net->parameters(), 1.0);
+  EXPECT_NEAR(norm, fx.at("grad_norm_before_clip").item<double>(), 2e-3 * fx.at("grad_norm_before_clip").item<double>());
+  // Tolerance: training-mode gradients are discontinuous in the rounding. The view weight is a max
+  // over an almost uniform softmax (all weights ≈ 1/64), so the depth that receives its gradient
+  // flips with 1e-7 changes; L1's sign and batch-statistics BatchNorm do the rest. Switching this
+  // port between NCHW and channels-last convolutions alone moves these gradients by 1–7% (L2),
+  // while a structural error (a missing detach, a wrong branch) changes them by O(1). So: every
+  // clipped gradient within 10% relative L2 error and 3% in norm.
+  int checked = 0;
+  for (const auto& [name, expected] : fx) {
+    if (name.rfind("grad.", 0) != 0) continue;
+    const std::string param = name.substr(5);
+    torch::Tensor grad;
+    for (const auto& p : net->named_parameters()) {
+      if (p.key() == param) grad = p.value().grad();
+    }
+    ASSERT_TRUE(grad.defined()) << param << " has no gradient";
+    const double rel_l2 = ((grad - expected).norm() / expected.norm()).item<double>();
+    const double norm_ratio = (grad.norm() / expected.norm()).item<double>();
+    EXPECT_LE(rel_l2, 0.10) << param;
+    EXPECT_NEAR(norm_ratio, 1.0, 0.03) << param;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 17);
+  // BatchNorm running statistics after the step.
+  for (const auto& b : net->named_buffers()) {
+    if (b.key() == "cost_agg.conv1.0.bn.running_mean") {
+      EXPECT_LE(MaxAbsDiff(b.value(), fx.at("running_mean_after.cost_agg.conv1.0.bn")), 1e-4);
+    }
+    if (b.key() == "cost_agg.conv1.0.bn.running_var") {
+      EXPECT_LE(MaxAbsDiff(b.value(), fx.at("running_var_after.cost_agg.conv1.0.bn")), 1e-4);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace igev::mvs
