@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
                     ->delimiter(',');
   app.add_option("--out", options.out_dir, "output folder for dtu_eval.{md,csv,json} and vis_*.ply");
   app.add_flag("--no-error-clouds", no_clouds, "do not write the vis_%03d_{d2s,s2d}.ply clouds");
+  app.add_flag("--allow-missing-plane", options.allow_missing_plane,
+               "score scans without Plane%d.mat with P = (0,0,0,1) (every STL point counts)");
   app.add_option("--downsample", options.eval.downsample_density,
                  "radius of the greedy thinning and mesh sampling step, mm (default 0.2)");
   app.add_option("--patch", options.eval.patch_size, "margin around the bounding box, mm (default 60)");

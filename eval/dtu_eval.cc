@@ -5,6 +5,8 @@
 #include <cmath>
 #include <ctime>
 #include <cstdio>
+#include <future>
+#include <memory>
 #include <numeric>
 #include <random>
 
@@ -115,11 +117,17 @@ std::string DtuPlanePath(const std::string& gt_dir, int scan) {
   return JoinPath(gt_dir, Format("ObsMask/Plane%d.mat", scan));
 }
 
-DtuGroundTruth ReadDtuGroundTruth(const std::string& gt_dir, int scan) {
+DtuGroundTruth ReadDtuGroundTruth(const std::string& gt_dir, int scan, bool allow_missing_plane) {
   DtuGroundTruth gt;
   gt.scan = scan;
   gt.obs_mask = ReadDtuObsMask(DtuObsMaskPath(gt_dir, scan));
-  gt.plane = ReadDtuPlane(DtuPlanePath(gt_dir, scan));
+  const std::string plane_path = DtuPlanePath(gt_dir, scan);
+  if (allow_missing_plane && !FileExists(plane_path)) {
+    LOG_WARNING << plane_path << " does not exist: using P = (0, 0, 0, 1), every STL point counts";
+    gt.plane = Eigen::Vector4d(0, 0, 0, 1);
+  } else {
+    gt.plane = ReadDtuPlane(plane_path);
+  }
   gt.stl_points = ToDouble(io::ReadPointCloudPly(DtuStlPath(gt_dir, scan)).points);
   return gt;
 }
@@ -197,6 +205,10 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   m.n_gt = gt.stl_points.size();
   StageTimer timer;
 
+  // The STL KD-tree does not depend on the prediction: build it while the (sequential) thinning runs.
+  std::future<std::unique_ptr<NearestNeighborIndex>> stl_index_future = std::async(
+      std::launch::async, [&gt] { return std::make_unique<NearestNeighborIndex>(gt.stl_points); });
+
   // 1. Radius thinning.
   if (options.shuffle_seed >= 0) ShuffleWithSeed(&prediction, static_cast<uint64_t>(options.shuffle_seed));
   std::vector<Eigen::Vector3d> down;
@@ -255,8 +267,8 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   // 4a. Accuracy: in-obs points to all STL points.
   std::vector<double> d2s;
   {
-    NearestNeighborIndex stl_index(gt.stl_points);
-    d2s = stl_index.Distances(in_obs, options.num_threads);
+    const std::unique_ptr<NearestNeighborIndex> stl_index = stl_index_future.get();
+    d2s = stl_index->Distances(in_obs, options.num_threads);
   }
   LOG_INFO << scan_name << ": prediction -> STL distances (" << in_obs.size() << " queries, "
            << m.n_gt << " STL points) in " << timer.Elapsed();

@@ -76,7 +76,9 @@ std::string DtuStlPath(const std::string& gt_dir, int scan);
 std::string DtuObsMaskPath(const std::string& gt_dir, int scan);
 std::string DtuPlanePath(const std::string& gt_dir, int scan);
 // Reads the three files; DataError naming the file on any problem (missing, empty, non-finite...).
-DtuGroundTruth ReadDtuGroundTruth(const std::string& gt_dir, int scan);
+// With `allow_missing_plane`, a scan without Plane%d.mat (some non-test scans, e.g. 3) gets
+// P = (0, 0, 0, 1), so every STL point counts, as CER-MVS patches the MATLAB code.
+DtuGroundTruth ReadDtuGroundTruth(const std::string& gt_dir, int scan, bool allow_missing_plane = false);
 
 // Figures of one scan. Counts follow the stages above.
 struct DtuScanMetrics {

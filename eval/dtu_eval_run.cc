@@ -161,7 +161,7 @@ DtuEvalReport RunDtuEval(const DtuEvalRunOptions& options) {
     s.prediction = DtuPredictionPath(options, scan);
     Timer timer;
     try {
-      const DtuGroundTruth gt = ReadDtuGroundTruth(options.gt_dir, scan);
+      const DtuGroundTruth gt = ReadDtuGroundTruth(options.gt_dir, scan, options.allow_missing_plane);
       LOG_INFO << "scan " << scan << ": " << gt.stl_points.size() << " STL points, ObsMask "
                << gt.obs_mask.dims.transpose() << " at " << gt.obs_mask.res << " mm";
       std::vector<Eigen::Vector3d> prediction = ReadDtuPrediction(s.prediction, options.eval);
@@ -249,7 +249,8 @@ std::string DtuReportJson(const DtuEvalReport& report, const DtuEvalRunOptions& 
                   {"patch_size", e.patch_size},
                   {"max_dist", e.max_dist},
                   {"visualize_threshold", e.visualize_threshold},
-                  {"shuffle_seed", e.shuffle_seed < 0 ? nlohmann::json(nullptr) : nlohmann::json(e.shuffle_seed)}};
+                  {"shuffle_seed", e.shuffle_seed < 0 ? nlohmann::json(nullptr) : nlohmann::json(e.shuffle_seed)},
+                  {"allow_missing_plane", options.allow_missing_plane}};
   nlohmann::json scans = nlohmann::json::array();
   for (const DtuScanReport& s : report.scans) {
     nlohmann::json js = {{"scan", s.scan}, {"status", s.ok ? "ok" : "failed"}, {"prediction", s.prediction},

@@ -37,6 +37,8 @@ struct DtuEvalRunOptions {
   std::string out_dir;
   // Write vis_%03d_d2s.ply / vis_%03d_s2d.ply per scan (needs out_dir).
   bool write_error_clouds = true;
+  // Score scans without ObsMask/Plane%d.mat with P = (0, 0, 0, 1) instead of failing them.
+  bool allow_missing_plane = false;
   DtuEvalOptions eval;
 
   bool Check() const;

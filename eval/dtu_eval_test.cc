@@ -612,6 +612,15 @@ TEST(DtuEvalRun, FailingScanIsReportedAndTheOthersScored) {
   const io::PointCloud s2d = io::ReadPointCloudPly(JoinPath(out_dir, "vis_004_s2d.ply"));
   EXPECT_EQ(s2d.size(), 41u * 41u);
   EXPECT_FALSE(FileExists(JoinPath(out_dir, "vis_009_d2s.ply")));
+
+  // Optionally a missing plane means "every STL point counts" (P = (0, 0, 0, 1)).
+  options.allow_missing_plane = true;
+  options.scans = {10};
+  options.out_dir.clear();
+  const DtuEvalReport patched = RunDtuEval(options);
+  ASSERT_TRUE(patched.scans[0].ok) << patched.scans[0].error;
+  EXPECT_EQ(patched.scans[0].metrics.n_gt_above, 41u * 41u);
+  EXPECT_NEAR(patched.overall, 1.0, 1e-12);
 }
 
 TEST(DtuEvalRun, SingleFileAndPatterns) {
