@@ -18,3 +18,6 @@ igev_add_test(NAME align_align_test CTEST_NAME align/align_test SRCS align_test.
 # Real data: COLMAP (CPU) on 12 temple-ring images, aligned to templeR_par.txt (about a minute on 2 cores).
 igev_add_test(NAME align_temple_colmap_test CTEST_NAME align/temple_colmap_test SRCS temple_colmap_test.cc
   LINK_LIBS igev_align nlohmann_json::nlohmann_json LABELS data)
+if(TARGET align_temple_colmap_test)
+  set_tests_properties(align/temple_colmap_test PROPERTIES TIMEOUT 900)
+endif()

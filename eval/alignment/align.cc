@@ -147,6 +147,10 @@ AlignResult AlignModelToReference(const io::SparseModel& model, const std::vecto
 AlignResult AlignReconstruction(const AlignOptions& options) {
   THROW_CHECK(options.Check());
   LogHeading("Alignment to reference cameras");
+  LOG_INFO << "Options: loss " << RobustLossName(options.estimation.loss) << ", centre loss scale "
+           << options.estimation.center_loss_scale << " (x scene size), rotation weight "
+           << options.estimation.rotation_weight << ", outlier factor " << options.estimation.outlier_factor
+           << (options.icp_gt_path.empty() ? std::string() : ", ICP against " + options.icp_gt_path);
   Timer timer;
   const io::SparseModel model = io::ReadSparseModel(options.model_path);
   const ReferenceFormat format = options.reference_format == ReferenceFormat::kAuto

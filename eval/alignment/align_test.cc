@@ -259,11 +259,19 @@ TEST(AlignReconstruction, EndToEndWithFiles) {
   const std::string gt_path = JoinPath(dir, "gt.ply");
   io::WritePointCloudPly(fused_path, fused);
   io::WritePointCloudPly(gt_path, gt);
+  // A mesh (a PLY with faces) in the reconstruction frame.
+  io::TriangleMesh mesh;
+  for (const Eigen::Vector3d& v : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.1, 0, 0), Eigen::Vector3d(0, 0.1, 0)}) {
+    mesh.vertices.push_back(truth.Inverse().Apply(v).cast<float>());
+  }
+  mesh.triangles = {Eigen::Vector3i(0, 1, 2)};
+  const std::string mesh_path = JoinPath(dir, "ws/mesh.ply");
+  io::WriteTriangleMeshPly(mesh_path, mesh);
 
   AlignOptions options;
   options.model_path = JoinPath(dir, "ws");
   options.reference_path = par;
-  options.apply_to = {fused_path};
+  options.apply_to = {fused_path, mesh_path};
   options.output_dir = JoinPath(dir, "out");
   options.icp_gt_path = gt_path;
   options.icp.max_correspondence_distance = 0.01;
@@ -284,6 +292,10 @@ TEST(AlignReconstruction, EndToEndWithFiles) {
     max_error = std::max(max_error, static_cast<double>((aligned.points[i] - gt.points[i]).norm()));
   }
   EXPECT_LT(max_error, 0.002);
+
+  const io::TriangleMesh aligned_mesh = io::ReadTriangleMeshPly(JoinPath(options.output_dir, "mesh_aligned.ply"));
+  ASSERT_EQ(aligned_mesh.triangles.size(), 1u);
+  EXPECT_LT((aligned_mesh.vertices[1] - Eigen::Vector3f(0.1f, 0, 0)).norm(), 0.002);
 
   // The aligned model's inlier cameras sit on the reference ones.
   const io::SparseModel aligned_model = io::ReadSparseModel(JoinPath(options.output_dir, "sparse"));
