@@ -18,6 +18,11 @@ PACKAGES=(
   nlohmann-json3-dev      # JSON summaries and reports
   libcli11-dev            # command-line parsing
   libnanoflann-dev        # KD-trees for the DTU evaluation and fusion
+  libembree-dev           # Embree 3 headers for the synthetic renderer (the library comes with Open3D)
+  # Photographs and textures for the synthetic training data (igev_synth --texture-dir); licences in data/README.md
+  mypaint-data-extras     # paper/canvas textures, CC0-1.0
+  mate-backgrounds        # nature photographs, GPL-2+ (Ubuntu-Mate-* files CC-BY-SA-4.0)
+  colobot-common-textures # game terrain textures, GPL-3+
 )
 
 missing=()
