@@ -1,5 +1,7 @@
 #include "mvs/pipeline/depth_outputs.h"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>

@@ -1,0 +1,195 @@
+// igev_mvs: multi-view depth estimation with IGEV-MVS, and the whole reconstruction job.
+//
+//   igev_mvs depth --workspace WS [--out DIR] [--weights W] ...   COLMAP workspace (images/ + sparse/)
+//   igev_mvs depth --dtu SCAN [--out DIR] [--weights W] ...       the authors' DTU test layout
+//   igev_mvs fuse  --workspace WS | --dtu SCAN [--out DIR] ...    fuse the depth maps of `depth`
+//   igev_mvs run   --images DIR --workspace WS [...]              images -> COLMAP -> depth -> fusion -> mesh
+#include <CLI/CLI.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include "apps/app_util.h"
+#include "fusion/fusion.h"
+#include "fusion/meshing.h"
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/logging.h"
+#include "io/base/progress.h"
+#include "mvs/pipeline/colmap_runner.h"
+#include "mvs/pipeline/depth_estimator.h"
+#include "mvs/pipeline/fusion_bridge.h"
+#include "mvs/pipeline/mvs_scene.h"
+
+namespace {
+
+using namespace igev;
+
+struct Inputs {
+  std::string workspace;
+  std::string dtu;
+  std::string out;
+};
+
+void AddSceneOptions(CLI::App* cmd, mvs::SceneOptions& scene) {
+  cmd->add_option("--max-sources", scene.view_selection.max_sources,
+                  "Source views kept per reference by view selection (COLMAP input), at most 10")
+      ->check(CLI::Range(1, 10));
+  cmd->add_option("--depth-min", scene.depth_min_override, "Force this depth range start for every view");
+  cmd->add_option("--depth-max", scene.depth_max_override, "Force this depth range end for every view");
+  cmd->add_option("--depth-margin", scene.depth_range.near_margin,
+                  "Relative widening of the sparse-point depth percentiles (both ends)")
+      ->each([&scene](const std::string&) { scene.depth_range.far_margin = scene.depth_range.near_margin; });
+}
+
+void AddDepthOptions(CLI::App* cmd, mvs::DepthEstimatorOptions& depth) {
+  cmd->add_option("--weights", depth.weights, "IGEV-MVS checkpoint (default: the project's shipped model)");
+  cmd->add_option("--views", depth.num_views, "Views per network call: reference + sources")->check(CLI::Range(2, 11));
+  cmd->add_option("--iters", depth.iterations, "GRU iterations")->check(CLI::Range(1, 1000));
+  cmd->add_option("--max-image-size", depth.max_image_size, "Longer side of the working size (multiple of 32)");
+  cmd->add_option("--width", depth.width, "Explicit working width (rounded to a multiple of 32)");
+  cmd->add_option("--height", depth.height, "Explicit working height (rounded to a multiple of 32)");
+  cmd->add_option("--device", depth.device, "cpu | cuda | cuda:N");
+  cmd->add_option("--threads", depth.num_threads, "CPU threads (0: all cores)");
+  cmd->add_flag("--overwrite", depth.overwrite, "Recompute views whose depth maps exist");
+  cmd->add_flag("--timm054-stem", depth.timm054_stem, "No activation after the backbone stem (timm 0.5.4)");
+}
+
+void AddFusionOptions(CLI::App* cmd, std::string& mode, fusion::FusionOptions& fusion) {
+  cmd->add_option("--fusion", mode, "dynamic (the authors' filter_depth) | fixed")
+      ->check(CLI::IsMember({"dynamic", "fixed"}));
+  cmd->add_option("--geo-pixel-thres", fusion.geo_pixel_thres, "fixed mode: max reprojection error (px)");
+  cmd->add_option("--geo-depth-thres", fusion.geo_depth_thres, "fixed mode: max relative depth error");
+  cmd->add_option("--geo-mask-thres", fusion.geo_mask_thres, "fixed mode: min consistent source views");
+  cmd->add_option("--photo-thres", fusion.photo_thres, "fixed mode: min confidence");
+}
+
+mvs::MvsScene LoadScene(const Inputs& in, const mvs::SceneOptions& options) {
+  if (!in.dtu.empty()) return mvs::LoadDtuScene(in.dtu, options);
+  return mvs::LoadColmapScene(in.workspace, options);
+}
+
+std::string OutDir(const Inputs& in) {
+  if (!in.out.empty()) return in.out;
+  return in.dtu.empty() ? in.workspace : JoinPath(in.dtu, "igev");
+}
+
+void ResolveWeights(mvs::DepthEstimatorOptions& depth) {
+  if (!depth.weights.empty()) return;
+  depth.weights = apps::DefaultModelPath("igev_mvs");
+  if (depth.weights.empty()) {
+    throw Error("no --weights given and no shipped default IGEV-MVS model found (looked in " +
+                apps::DefaultModelDir() + "); pass --weights <checkpoint>");
+  }
+  LOG_INFO << "Using the default model " << depth.weights;
+}
+
+int ReportDepthResults(const std::vector<mvs::ViewDepthResult>& results) {
+  int failed = 0;
+  for (const auto& r : results) failed += r.status.rfind("failed", 0) == 0;
+  LOG_INFO << "depth maps: " << results.size() - failed << " ok, " << failed << " failed";
+  return failed;
+}
+
+fusion::FusionSummary Fuse(const mvs::MvsScene& scene, const std::string& out, const std::string& mode,
+                           fusion::FusionOptions fusion_options) {
+  fusion_options.mode = fusion::ParseFusionMode(mode);
+  const fusion::FusionInput input =
+      mvs::BuildFusionInputFromOutputs(scene, out, fusion_options.mode == fusion::FusionMode::kFixed);
+  if (input.views.empty()) throw Error("no depth maps in " + out + " to fuse (run `igev_mvs depth` first)");
+  const fusion::FusionSummary summary = fusion::RunFusion(input, fusion_options, out);
+  LOG_INFO << "fused cloud: " << summary.num_points << " points -> " << JoinPath(out, "fused.ply");
+  return summary;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"IGEV-MVS multi-view depth estimation and the reconstruction pipeline"};
+  app.require_subcommand(1);
+  Inputs in;
+  mvs::SceneOptions scene_options;
+  mvs::DepthEstimatorOptions depth_options;
+  fusion::FusionOptions fusion_options;
+  fusion::MeshingOptions mesh_options;
+  mvs::ColmapOptions colmap_options;
+  std::string fusion_mode = "dynamic";
+  std::string images_dir;
+  bool no_mesh = false;
+
+  CLI::App* depth = app.add_subcommand("depth", "Depth maps for every view of a COLMAP workspace or a DTU scan");
+  auto* ws_opt = depth->add_option("--workspace", in.workspace, "COLMAP workspace: images/ + sparse/ (undistorted)");
+  depth->add_option("--dtu", in.dtu, "DTU-layout scan: images/, cams/ or cams_1/, pair.txt")->excludes(ws_opt);
+  depth->add_option("--out", in.out, "Output folder (default: the workspace, or <scan>/igev)");
+  AddSceneOptions(depth, scene_options);
+  AddDepthOptions(depth, depth_options);
+
+  CLI::App* fuse = app.add_subcommand("fuse", "Fuse the depth maps written by `depth` into fused.ply");
+  auto* ws_opt2 = fuse->add_option("--workspace", in.workspace, "COLMAP workspace");
+  fuse->add_option("--dtu", in.dtu, "DTU-layout scan")->excludes(ws_opt2);
+  fuse->add_option("--out", in.out, "Folder of the depth outputs (default as for `depth`)");
+  AddSceneOptions(fuse, scene_options);
+  AddFusionOptions(fuse, fusion_mode, fusion_options);
+
+  CLI::App* run = app.add_subcommand("run", "Whole job: images -> COLMAP -> depth -> fusion -> mesh");
+  run->add_option("--images", images_dir, "Folder of input images (not <workspace>/images)")->required();
+  run->add_option("--workspace", in.workspace, "Workspace to create/resume")->required();
+  run->add_option("--matcher", colmap_options.matcher, "exhaustive | sequential")
+      ->check(CLI::IsMember({"exhaustive", "sequential"}));
+  run->add_option("--camera-model", colmap_options.camera_model, "COLMAP camera model for the images");
+  run->add_option("--sift-max-image-size", colmap_options.sift_max_image_size, "SIFT extraction image size");
+  run->add_flag("--no-mesh", no_mesh, "Stop after fusion");
+  run->add_option("--mesh-depth", mesh_options.depth, "Poisson octree depth");
+  run->add_option("--mesh-trim", mesh_options.density_quantile, "Poisson density trimming quantile");
+  AddSceneOptions(run, scene_options);
+  AddDepthOptions(run, depth_options);
+  AddFusionOptions(run, fusion_mode, fusion_options);
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (depth->parsed() || fuse->parsed()) {
+      if (in.workspace.empty() && in.dtu.empty()) throw Error("give --workspace or --dtu");
+    }
+    if (depth->parsed()) {
+      ResolveWeights(depth_options);
+      const mvs::MvsScene scene = LoadScene(in, scene_options);
+      LOG_INFO << scene.views.size() << " views, " << scene.problems.size() << " with sources and a depth range";
+      const auto results = mvs::RunDepthEstimation(scene, OutDir(in), depth_options);
+      return ReportDepthResults(results) == static_cast<int>(results.size()) && !results.empty() ? EXIT_FAILURE
+                                                                                                 : EXIT_SUCCESS;
+    }
+    if (fuse->parsed()) {
+      const mvs::MvsScene scene = LoadScene(in, scene_options);
+      Fuse(scene, OutDir(in), fusion_mode, fusion_options);
+      return EXIT_SUCCESS;
+    }
+    if (run->parsed()) {
+      Timer total;
+      ResolveWeights(depth_options);
+      LogHeading("1/4 COLMAP sparse reconstruction");
+      mvs::RunColmapSparse(images_dir, in.workspace, colmap_options);
+      LogHeading("2/4 IGEV-MVS depth maps");
+      const mvs::MvsScene scene = mvs::LoadColmapScene(in.workspace, scene_options);
+      ReportDepthResults(mvs::RunDepthEstimation(scene, in.workspace, depth_options));
+      LogHeading("3/4 Fusion");
+      Fuse(scene, in.workspace, fusion_mode, fusion_options);
+      const std::string fused = JoinPath(in.workspace, "fused.ply");
+      if (!no_mesh) {
+        LogHeading("4/4 Poisson mesh");
+        const auto stats = fusion::RunMeshing(fused, JoinPath(in.workspace, "meshed-poisson.ply"),
+                                              JoinPath(in.workspace, "meshed-poisson.obj"), mesh_options);
+        LOG_INFO << "mesh: " << stats.vertices << " vertices, " << stats.triangles << " triangles";
+      }
+      LOG_INFO << "Done in " << FormatDuration(total.ElapsedSeconds()) << ". Outputs in " << in.workspace << ":";
+      LOG_INFO << "  sparse/ (COLMAP model), depth_maps/, confidence_maps/, previews/, stereo/ (COLMAP format)";
+      LOG_INFO << "  fused.ply" << (no_mesh ? "" : ", meshed-poisson.ply, meshed-poisson.obj")
+               << ", depth_summary.json, fusion_summary.json";
+      return EXIT_SUCCESS;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "igev_mvs: error: " << e.what() << std::endl;
+    return EXIT_FAILURE;
+  }
+  return EXIT_SUCCESS;
+}

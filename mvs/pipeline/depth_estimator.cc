@@ -1,0 +1,168 @@
+#include "mvs/pipeline/depth_estimator.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include <opencv2/imgproc.hpp>
+
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/logging.h"
+#include "io/base/progress.h"
+#include "io/image_io.h"
+#include "io/mvsnet_io.h"
+#include "mvs/igev_mvs.h"
+#include "mvs/pipeline/depth_outputs.h"
+#include "stereo/core/runtime.h"
+#include "stereo/core/state_dict.h"
+
+namespace igev::mvs {
+
+bool DepthEstimatorOptions::Check() const {
+  return !weights.empty() && num_views >= 2 && iterations >= 1 && max_image_size >= 32 && width >= 0 && height >= 0 &&
+         depth_chunk >= 0;
+}
+
+namespace {
+
+// (3, H, W) float tensor in [-1, 1] of an RGB image resized to `size`.
+torch::Tensor LoadNormalizedImage(const std::string& path, const WorkingSize& size) {
+  cv::Mat rgb = io::ReadImageRgb(path);
+  if (rgb.cols != size.width || rgb.rows != size.height) {
+    cv::Mat resized;
+    cv::resize(rgb, resized, cv::Size(size.width, size.height), 0, 0, cv::INTER_LINEAR);
+    rgb = resized;
+  }
+  cv::Mat f;
+  rgb.convertTo(f, CV_32FC3, 2.0 / 255.0, -1.0);
+  return torch::from_blob(f.data, {size.height, size.width, 3}, torch::kFloat32).permute({2, 0, 1}).clone();
+}
+
+cv::Mat ToMat(const torch::Tensor& map) {  // (H, W) float32 CPU
+  const torch::Tensor c = map.to(torch::kCPU, torch::kFloat32).contiguous();
+  cv::Mat m(static_cast<int>(c.size(0)), static_cast<int>(c.size(1)), CV_32FC1);
+  std::memcpy(m.data, c.data_ptr<float>(), sizeof(float) * c.numel());
+  return m;
+}
+
+torch::Tensor ToTensor(const Eigen::Matrix4d& m) {
+  torch::Tensor t = torch::empty({4, 4}, torch::kFloat64);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) t[r][c] = m(r, c);
+  return t;
+}
+
+}  // namespace
+
+std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std::string& out_dir,
+                                                const DepthEstimatorOptions& options) {
+  THROW_CHECK(options.Check()) << "invalid depth-estimation options (weights given? num_views >= 2?)";
+  if (!FileExists(options.weights)) THROW_DATA_ERROR(options.weights) << "weights file does not exist";
+  CreateDirs(out_dir);
+  const int threads = core::SetNumThreads(options.num_threads);
+  const torch::Device device(core::CheckDeviceName(options.device));
+
+  IGEVMVSOptions net_options;
+  net_options.iterations = options.iterations;
+  net_options.depth_chunk = options.depth_chunk;
+  if (options.timm054_stem) net_options.stem_activation = core::StemActivation::kNone;
+  IGEVMVS net(net_options);
+  core::LoadStateDictStrict(*net, core::LoadCheckpoint(options.weights), options.weights);
+  net->eval();
+  net->to(device);
+  LOG_INFO << "IGEV-MVS: weights " << options.weights << ", " << options.iterations << " iterations, "
+           << options.num_views << " views, device " << options.device << ", " << threads << " threads";
+
+  io::WritePairFile(JoinPath(out_dir, "pair.txt"), scene.Pairs());
+
+  std::vector<ViewDepthResult> results;
+  ProgressReporter progress("depth", static_cast<int>(scene.problems.size()));
+  for (const MvsProblem& problem : scene.problems) {
+    const MvsView& ref = scene.views[problem.ref];
+    ViewDepthResult result;
+    result.name = ref.name;
+    result.depth_min = problem.depth_min;
+    result.depth_max = problem.depth_max;
+    const ViewOutputPaths paths = MakeViewOutputPaths(out_dir, ref.name);
+    if (!options.overwrite && FileExists(paths.depth_pfm)) {
+      result.status = "skipped (exists)";
+      results.push_back(result);
+      progress.Skip(ref.name, "outputs exist; --overwrite recomputes");
+      continue;
+    }
+    Timer timer;
+    try {
+      const WorkingSize size =
+          ComputeWorkingSize(ref.width, ref.height, options.max_image_size, options.width, options.height);
+      std::vector<int> views = {problem.ref};
+      for (size_t k = 0; k < problem.sources.size() && static_cast<int>(views.size()) < options.num_views; ++k) {
+        views.push_back(problem.sources[k]);
+      }
+      std::vector<torch::Tensor> images, intrinsics, extrinsics;
+      for (int v : views) {
+        const MvsView& view = scene.views[v];
+        images.push_back(LoadNormalizedImage(view.image_path, size));
+        const Eigen::Matrix3d K = ScaleIntrinsics(view.K, view.width, view.height, size.width, size.height);
+        torch::Tensor k = torch::eye(3, torch::kFloat64);
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) k[r][c] = K(r, c);
+        intrinsics.push_back(k);
+        extrinsics.push_back(ToTensor(view.world_to_cam));
+      }
+      const torch::Tensor imgs = torch::stack(images).unsqueeze(0).to(device);
+      const torch::Tensor proj =
+          QuarterResolutionProjection(torch::stack(intrinsics).unsqueeze(0), torch::stack(extrinsics).unsqueeze(0))
+              .to(device);
+      const torch::Tensor dmin = torch::tensor({problem.depth_min}, torch::kFloat64).to(device);
+      const torch::Tensor dmax = torch::tensor({problem.depth_max}, torch::kFloat64).to(device);
+      IGEVMVSOutput out;
+      {
+        torch::InferenceMode guard;
+        out = net->forward(imgs, proj, dmin, dmax, /*test_mode=*/true);
+      }
+      const cv::Mat depth = ToMat(out.depth[0][0]);
+      const cv::Mat confidence = ToMat(out.confidence[0][0]);
+      const Eigen::Matrix3d K = ScaleIntrinsics(ref.K, ref.width, ref.height, size.width, size.height);
+      WriteViewOutputs(paths, depth, confidence, K, ref.world_to_cam, problem.depth_min, problem.depth_max);
+      const cv::Mat in_range = (depth >= problem.depth_min * 0.999) & (depth <= problem.depth_max * 1.001);
+      result.valid_fraction = cv::countNonZero(in_range) / static_cast<double>(depth.total());
+      result.mean_confidence = cv::mean(confidence)[0];
+      result.width = size.width;
+      result.height = size.height;
+      result.status = "done";
+    } catch (const std::exception& e) {
+      result.status = std::string("failed: ") + e.what();
+      LOG_WARNING << "view " << ref.name << " failed, skipped: " << e.what();
+    }
+    result.seconds = timer.ElapsedSeconds();
+    results.push_back(result);
+    progress.Step(ref.name);
+  }
+
+  nlohmann::json summary;
+  summary["weights"] = options.weights;
+  summary["iterations"] = options.iterations;
+  summary["num_views"] = options.num_views;
+  summary["device"] = options.device;
+  summary["threads"] = threads;
+  for (const std::string& w : scene.warnings) summary["warnings"].push_back(w);
+  for (const ViewDepthResult& r : results) {
+    summary["views"].push_back({{"name", r.name},
+                                {"status", r.status},
+                                {"seconds", r.seconds},
+                                {"depth_min", r.depth_min},
+                                {"depth_max", r.depth_max},
+                                {"valid_fraction", r.valid_fraction},
+                                {"mean_confidence", r.mean_confidence},
+                                {"width", r.width},
+                                {"height", r.height}});
+  }
+  WriteFileAtomically(JoinPath(out_dir, "depth_summary.json"), [&](std::ostream& o) { o << summary.dump(2) << "\n"; },
+                      false);
+  return results;
+}
+
+}  // namespace igev::mvs

@@ -1,0 +1,53 @@
+// The depth-estimation controller: runs IGEV-MVS over the problems of an MvsScene and writes every
+// view's outputs (depth_outputs.h) plus pair.txt and depth_summary.json into the output folder.
+//
+// Preprocessing follows the authors' dtu_yao_eval.py exactly: RGB read as 8-bit, resized with
+// bilinear interpolation (cv::resize INTER_LINEAR, as cv2.resize) to the working size, scaled to
+// [-1, 1] as 2·(rgb/255) − 1, intrinsics scaled per axis without half-pixel terms; the reference
+// and the first num_views−1 sources of its list; the depth range of the problem. So with the DTU
+// layout, the same checkpoint gives the same depth maps as their evaluate_mvs.py.
+//
+// Resume: a view whose depth PFM exists is skipped unless `overwrite` is set (the PFM is written
+// last, atomically). A view that fails (unreadable image, ...) is logged with its name and skipped;
+// the others go on, and the summary lists it as failed.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mvs/pipeline/mvs_scene.h"
+
+namespace igev::mvs {
+
+struct DepthEstimatorOptions {
+  std::string weights;            // checkpoint (.ckpt/.pth, the authors' format or ours); required
+  int num_views = 5;              // reference + sources fed to the network (evaluate_mvs.py --n_views 5)
+  int iterations = 32;            // GRU iterations (evaluate_mvs.py --iteration 32)
+  int max_image_size = 640;       // longer side of the working size (CPU-friendly default)
+  int width = 0;                  // explicit working size (both > 0: overrides max_image_size;
+  int height = 0;                 //   rounded to multiples of 32)
+  std::string device = "cpu";     // "cpu" or "cuda[:N]" when LibTorch has CUDA
+  int num_threads = 0;            // 0: all cores
+  bool overwrite = false;         // recompute views whose outputs exist
+  bool timm054_stem = false;      // no activation after the backbone stem (timm 0.5.4 behaviour)
+  int depth_chunk = 0;            // warp this many depth planes at a time (0 = automatic)
+  bool Check() const;
+};
+
+struct ViewDepthResult {
+  std::string name;
+  std::string status;             // "done", "skipped (exists)", "failed: <why>"
+  double seconds = 0;
+  double depth_min = 0, depth_max = 0;
+  double valid_fraction = 0;      // fraction of pixels with a depth inside [depth_min, depth_max]
+  double mean_confidence = 0;
+  int width = 0, height = 0;      // depth-map size
+};
+
+// Runs every problem of `scene`; returns one result per problem (in order). Throws only for
+// problems that concern every view (weights missing or not loadable, bad options, output folder
+// not writable).
+std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std::string& out_dir,
+                                                const DepthEstimatorOptions& options);
+
+}  // namespace igev::mvs
