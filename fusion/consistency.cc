@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
@@ -186,20 +187,15 @@ DynamicGrid::DynamicGrid(double lo, double hi, int rounds) : steps_(1 << rounds)
   THROW_CHECK_LT(lo, hi);
   values_.assign(steps_, 0.0);
   Fill(lo, hi, 0, steps_);
-  for (int i = kDynamicMinLevel; i <= kDynamicMaxLevel; ++i) {
-    pixel_[i].assign(steps_, 0.0);
-    depth_[i].assign(steps_, 0.0f);
-  }
+  thresholds_.resize(steps_);
   for (int k = 1; k < steps_; ++k) {
-    const DynamicThresholds t = MakeDynamicThresholds(values_[k]);
+    thresholds_[k] = MakeDynamicThresholds(values_[k]);
+    if (k == 1) continue;
+    // The exactness of the one-pass search rests on this monotonicity.
+    THROW_CHECK_GT(values_[k], values_[k - 1]);
     for (int i = kDynamicMinLevel; i <= kDynamicMaxLevel; ++i) {
-      pixel_[i][k] = t.pixel[i];
-      depth_[i][k] = t.depth[i];
-      if (k > 1) {
-        // The exactness of the one-pass search rests on this monotonicity.
-        THROW_CHECK(values_[k] > values_[k - 1] && pixel_[i][k] <= pixel_[i][k - 1] &&
-                    depth_[i][k] <= depth_[i][k - 1]);
-      }
+      THROW_CHECK(thresholds_[k].pixel[i] <= thresholds_[k - 1].pixel[i] &&
+                  thresholds_[k].depth[i] <= thresholds_[k - 1].depth[i]);
     }
   }
 }
@@ -213,56 +209,51 @@ void DynamicGrid::Fill(double l, double r, int kl, int kr) {
   Fill(t, r, k, kr);
 }
 
-namespace {
-
-// Largest k in [1, steps-1] with value < thresholds[k] (thresholds non-increasing in k), else 0.
-// `guess` (from logarithms) only decides where the exact search starts.
-template <typename T>
-int LargestBelow(const std::vector<T>& thresholds, T value, double guess, int steps) {
-  if (!(value < thresholds[1])) return 0;
-  if (value < thresholds[steps - 1]) return steps - 1;
-  int k = 1;
-  if (!std::isnan(guess)) {
-    k = static_cast<int>(std::clamp(std::ceil(guess) - 1.0, 1.0, static_cast<double>(steps - 2)));
+bool DynamicGrid::KeptAt(int k, const double* dist, const float* rel, int num_sources) const {
+  const DynamicThresholds& t = thresholds_[k];
+  int min_level[kDynamicMaxSources];
+  for (int s = 0; s < num_sources; ++s) {
+    int level = kDynamicMinLevel;
+    while (level <= kDynamicMaxLevel && !t.Pass(level, dist[s], rel[s])) ++level;
+    min_level[s] = level;
   }
-  while (!(value < thresholds[k])) --k;
-  while (value < thresholds[k + 1]) ++k;
-  return k;
+  return DynamicKeep(min_level, num_sources);
 }
 
-}  // namespace
-
-void DynamicGrid::PassGrid(double dist, float rel, int out[11]) const {
-  // Level i passes at t iff (about) t < log10(i / (4 dist)) and t < log10(i / (1300 rel)).
-  static const double kLog10Level[11] = {0, 0, std::log10(2.0), std::log10(3.0), std::log10(4.0),
-                                         std::log10(5.0), std::log10(6.0), std::log10(7.0),
-                                         std::log10(8.0), std::log10(9.0), 1.0};
-  const double to_k = steps_ / (hi_ - lo_);
-  const double log_pixel = std::log10(4.0 * dist);
-  const double log_depth = std::log10(1300.0 * static_cast<double>(rel));
-  for (int i = kDynamicMinLevel; i <= kDynamicMaxLevel; ++i) {
-    const int ka = LargestBelow(pixel_[i], dist, (kLog10Level[i] - log_pixel - lo_) * to_k, steps_);
-    if (ka == 0) {
-      out[i] = 0;
-      continue;
+int DynamicGrid::CriticalIndex(const double* dist, const float* rel, int num_sources) const {
+  if (num_sources < kDynamicMinLevel) return 0;
+  // m_s = max(4 dist, 1300 rel): source s passes level i at t about when m_s * 10^t < i. With the m
+  // sorted ascending, the pixel is kept when m_(i) * 10^t < i for some i, i.e. for t below
+  // max_i log10(i / m_(i)).
+  const DynamicThresholds& loosest = thresholds_[1];
+  double m[kDynamicMaxSources];
+  int count = 0;
+  for (int s = 0; s < num_sources; ++s) {
+    if (dist[s] < loosest.pixel[kDynamicMaxLevel] && rel[s] < loosest.depth[kDynamicMaxLevel]) {
+      m[count++] = std::max(4.0 * dist[s], 1300.0 * static_cast<double>(rel[s]));
     }
-    const int kb = LargestBelow(depth_[i], rel, (kLog10Level[i] - log_depth - lo_) * to_k, steps_);
-    out[i] = std::min(ka, kb);
   }
-}
-
-int DynamicGrid::KeepGrid(const int (*per_source)[11], int num_sources) {
-  // Kept at k iff for some level i <= num_sources at least i sources pass level i at k, i.e. the i-th
-  // largest per-source value at level i is >= k.
-  int best = 0;
-  const int top = std::min(num_sources, kDynamicMaxLevel);
-  int values[kDynamicMaxSources];
-  for (int i = kDynamicMinLevel; i <= top; ++i) {
-    for (int s = 0; s < num_sources; ++s) values[s] = per_source[s][i];
-    std::nth_element(values, values + (i - 1), values + num_sources, [](int a, int b) { return a > b; });
-    best = std::max(best, values[i - 1]);
+  if (count < kDynamicMinLevel) return 0;  // fewer than 2 sources can ever pass
+  for (int a = 1; a < count; ++a) {  // insertion sort: at most 10 values
+    const double v = m[a];
+    int b = a;
+    for (; b > 0 && m[b - 1] > v; --b) m[b] = m[b - 1];
+    m[b] = v;
   }
-  return best;
+  const int top = std::min(count, kDynamicMaxLevel);
+  double t_star = -std::numeric_limits<double>::infinity();
+  for (int i = kDynamicMinLevel; i <= top; ++i) t_star = std::max(t_star, std::log10(i / m[i - 1]));
+  const double guess = (t_star - lo_) * steps_ / (hi_ - lo_);
+  int k = 1;
+  if (guess >= steps_ - 1) {
+    k = steps_ - 1;
+  } else if (guess > 1) {
+    k = static_cast<int>(guess);
+  }
+  // Settle with the exact (monotone) test.
+  while (k > 0 && !KeptAt(k, dist, rel, num_sources)) --k;
+  while (k + 1 < steps_ && KeptAt(k + 1, dist, rel, num_sources)) ++k;
+  return k;
 }
 
 double NumpyPairwiseSum(const double* a, size_t n) {

@@ -77,27 +77,28 @@ bool DynamicKeep(const int* min_level_per_source, int num_sources);
 // A binary search of `rounds` rounds on [lo, hi] only ever visits the 2^rounds - 1 midpoints of its
 // bisection tree (for the authors' [-2, 2] and 10 rounds: t = -2 + k / 256, k = 1..1023). Index them
 // k = 1..steps-1 in increasing t (the values are computed with the same (l + r) / 2 as the search).
-// For a pixel and source, PassGrid gives per level the largest k at which that level passes (0 =
-// none); since every threshold decreases in t, the level passes exactly for k <= that value. KeepGrid
-// turns those into the largest k at which the pixel is kept, which lets the whole search run from one
-// pass over the views (see fusion.h, DynamicSearch::kOnePass).
+// Every threshold decreases in t, so whether a pixel is kept is monotone in k: it is kept exactly for
+// k <= CriticalIndex. That lets the whole search run from one pass over the views (see fusion.h,
+// DynamicSearch::kOnePass).
 class DynamicGrid {
  public:
   DynamicGrid(double lo, double hi, int rounds);
   int steps() const { return steps_; }
   double LogScale(int k) const { return values_[k]; }
-  // out[i] for i in 2..10.
-  void PassGrid(double dist, float rel, int out[11]) const;
-  // The largest k at which the pixel is kept (0 = never), from per-source PassGrid results.
-  static int KeepGrid(const int (*per_source)[11], int num_sources);
+  const DynamicThresholds& Thresholds(int k) const { return thresholds_[k]; }
+  // The largest k in 1..steps-1 at which a pixel with these per-source errors is kept by the dynamic
+  // rule (DynamicKeep at Thresholds(k)), or 0 if none. Estimated in closed form (level i passes at t
+  // about when max(4 dist, 1300 rel) * 10^t < i), then settled with the exact test.
+  int CriticalIndex(const double* dist, const float* rel, int num_sources) const;
+  // The exact test at grid index k.
+  bool KeptAt(int k, const double* dist, const float* rel, int num_sources) const;
 
  private:
   void Fill(double l, double r, int kl, int kr);
   int steps_;
   double lo_, hi_;
-  std::vector<double> values_;     // values_[k], k = 1..steps-1
-  std::vector<double> pixel_[11];  // pixel_[i][k]
-  std::vector<float> depth_[11];
+  std::vector<double> values_;                 // values_[k], k = 1..steps-1
+  std::vector<DynamicThresholds> thresholds_;  // thresholds_[k]
 };
 
 // numpy's pairwise summation (np.add.reduce on float64), used so that the mean kept ratio compared

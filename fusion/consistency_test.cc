@@ -131,42 +131,51 @@ TEST(DynamicGrid, ValuesAreTheBisectionMidpoints) {
   EXPECT_EQ(grid.LogScale(256), -1.0);
   EXPECT_EQ(grid.LogScale(1), -2.0 + 1.0 / 256);
   EXPECT_EQ(grid.LogScale(1023), 2.0 - 1.0 / 256);
+  EXPECT_EQ(grid.Thresholds(512).pixel[2], 0.5);
+  const DynamicGrid coarse(-1, 3, 3);  // other intervals and round counts work the same way
+  EXPECT_EQ(coarse.steps(), 8);
+  EXPECT_EQ(coarse.LogScale(4), 1.0);
+  EXPECT_EQ(coarse.LogScale(1), -0.5);
 }
 
-// PassGrid / KeepGrid against the brute-force test at every grid value.
-TEST(DynamicGrid, MatchesBruteForceAtEveryGridPoint) {
+// CriticalIndex against the brute-force test at every grid value: the pixel is kept exactly for
+// k <= CriticalIndex.
+TEST(DynamicGrid, CriticalIndexMatchesBruteForceAtEveryGridPoint) {
   const DynamicGrid grid(-2, 2, 10);
-  std::vector<DynamicThresholds> thresholds(grid.steps());
-  for (int k = 1; k < grid.steps(); ++k) thresholds[k] = MakeDynamicThresholds(grid.LogScale(k));
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> log_dist(-4, 1.5);
   std::uniform_real_distribution<double> log_rel(-7, -1);
   std::uniform_int_distribution<int> num_src(1, 10);
-  for (int trial = 0; trial < 300; ++trial) {
+  int kept_somewhere = 0, kept_everywhere = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
     const int n = num_src(rng);
-    int per_source[kDynamicMaxSources][11];
     double dist[kDynamicMaxSources];
     float rel[kDynamicMaxSources];
     for (int s = 0; s < n; ++s) {
       dist[s] = trial % 17 == 0 && s == 0 ? std::nan("") : std::pow(10.0, log_dist(rng));
       rel[s] = trial % 13 == 0 && s == 1 ? 0.0f : static_cast<float>(std::pow(10.0, log_rel(rng)));
-      grid.PassGrid(dist[s], rel[s], per_source[s]);
+      if (trial % 29 == 0) {  // exactly on a threshold of some grid value
+        const DynamicThresholds& t = grid.Thresholds(1 + trial % 1023);
+        dist[s] = t.pixel[2 + s % 9];
+      }
     }
-    const int keep_k = DynamicGrid::KeepGrid(per_source, n);
+    const int critical = grid.CriticalIndex(dist, rel, n);
+    kept_somewhere += critical > 0;
+    kept_everywhere += critical == grid.steps() - 1;
     for (int k = 1; k < grid.steps(); ++k) {
       int levels[kDynamicMaxSources];
       for (int s = 0; s < n; ++s) {
         int level = kDynamicMinLevel;
-        while (level <= kDynamicMaxLevel && !thresholds[k].Pass(level, dist[s], rel[s])) ++level;
+        while (level <= kDynamicMaxLevel && !grid.Thresholds(k).Pass(level, dist[s], rel[s])) ++level;
         levels[s] = level;
-        for (int i = kDynamicMinLevel; i <= kDynamicMaxLevel; ++i) {
-          ASSERT_EQ(thresholds[k].Pass(i, dist[s], rel[s]), k <= per_source[s][i])
-              << "trial " << trial << " k " << k << " level " << i << " dist " << dist[s] << " rel " << rel[s];
-        }
       }
-      ASSERT_EQ(DynamicKeep(levels, n), k <= keep_k) << "trial " << trial << " k " << k;
+      ASSERT_EQ(DynamicKeep(levels, n), k <= critical) << "trial " << trial << " k " << k << " n " << n;
     }
   }
+  // The random cases cover all three regimes.
+  EXPECT_GT(kept_somewhere, 100);
+  EXPECT_GT(kept_everywhere, 10);
+  EXPECT_LT(kept_somewhere, 1990);
 }
 
 TEST(NumpyPairwiseSum, SmallIsSequentialAndLargeIsPairwise) {

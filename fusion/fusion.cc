@@ -341,7 +341,8 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
       ComputePairGeometry(ref_depth, ref.camera, src_maps[s]->depth, views_[ref.sources[s]].camera, pairs[s],
                           row_begin, row_end, &geo[s]);
     }
-    int per_source_grid[kDynamicMaxSources][11];
+    double pixel_dist[kDynamicMaxSources];
+    float pixel_rel[kDynamicMaxSources];
     int min_level[kDynamicMaxSources];
     for (int y = row_begin; y < row_end; ++y) {
       const float* d_row = ref_depth.ptr<float>(y);
@@ -353,8 +354,11 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
         if (kind == PassKind::kHistogram) {
           int k = 0;
           if (valid) {
-            for (int s = 0; s < num_sources; ++s) grid->PassGrid(geo[s].dist[i], geo[s].rel[i], per_source_grid[s]);
-            k = DynamicGrid::KeepGrid(per_source_grid, num_sources);
+            for (int s = 0; s < num_sources; ++s) {
+              pixel_dist[s] = geo[s].dist[i];
+              pixel_rel[s] = geo[s].rel[i];
+            }
+            k = grid->CriticalIndex(pixel_dist, pixel_rel, num_sources);
           }
           ++histograms[thread][k];
           continue;

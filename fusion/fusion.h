@@ -23,11 +23,16 @@
 // The dynamic search and its cost (DynamicSearch): the authors recompute every reprojection in each
 // of the 10 rounds. Because every threshold decreases monotonically in t and the search only visits
 // the 1023 dyadic values t = -2 + k/256, one pass can record, per pixel, the largest k at which it is
-// kept (a 1024-bin histogram per view: 4 KiB, independent of the image size). The 10 rounds are then
-// replayed on the histograms with the same float comparisons, and a second pass writes the outputs
-// at the final t: 2 passes over the reprojections instead of 10, with identical results (the output
-// pass re-checks each view's count against the histogram). kRecompute runs the authors' literal 10
-// passes (kept for verification and timing; fusion/fusion_dtu_test.cc compares the two).
+// kept (DynamicGrid::CriticalIndex; a 1024-bin histogram per view: 8 KiB, independent of the image
+// size). The 10 rounds are then replayed on the histograms with the same float comparisons, and a
+// second pass writes the outputs at the final t: 2 passes over the reprojections instead of 10, with
+// identical results (the output pass re-checks each view's count against the histogram; the tests
+// compare both modes bit for bit). The alternative of caching per-view reprojections between rounds
+// would cost ~16 bytes per pixel and source (~290 MB per 1600x1152 view with 10 sources), i.e. not
+// bounded for hundreds of views; the histogram costs nothing. Measured on 16 views of 640x480 with
+// 10 sources each (the shared 2-core machine, loaded): one-pass 18.9 s, recompute 54.9 s (2 threads);
+// 23.7 s vs 76.8 s (1 thread). On the DTU-layout fixture (8 views of 160x128): 0.19 s vs 0.62 s.
+// kRecompute runs the authors' literal 10 passes (kept for verification and timing).
 #pragma once
 
 #include <cstdint>
