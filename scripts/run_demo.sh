@@ -1,13 +1,36 @@
 #!/usr/bin/env bash
-# README command 1: install dependencies, build, and run the main job on the embedded demo.
+# README command 1: install dependencies, build, and run the main job on the embedded demo:
+#   a synthetic scene (rendered by igev_synth, textures rich enough for SIFT) -> real COLMAP (CPU)
+#   -> IGEV-MVS depth maps (the shipped default model) -> fusion -> Poisson mesh,
+# then aligns the result to the ground-truth cameras (igev_align) and reports the camera errors.
+# OUT (default out/demo) is the output folder; a rerun resumes where the last one stopped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install_deps.sh
 ./scripts/build.sh
+BIN=build/bin
 OUT=${OUT:-out/demo}
 mkdir -p "$OUT"
-echo "run_demo: the full images -> COLMAP -> depth -> fusion -> mesh job is not wired yet; running what exists."
-if [ -x build/bin/igev_fuse ] && [ -d ../shared/fixtures/fusion_dtu_layout ]; then
-  build/bin/igev_fuse --help >/dev/null 2>&1 || true
+
+if [ ! -f "$OUT/scene/README.txt" ]; then
+  "$BIN/igev_synth" --kind demo --out "$OUT/scene"
 fi
-echo "run_demo: outputs (if any) are in $OUT"
+
+WEIGHTS_ARGS=()
+if [ -n "${WEIGHTS:-}" ]; then WEIGHTS_ARGS=(--weights "$WEIGHTS"); fi
+"$BIN/igev_mvs" run --images "$OUT/scene/images" --workspace "$OUT/workspace" \
+  --max-image-size "${MAX_IMAGE_SIZE:-640}" --iters "${ITERS:-16}" "${WEIGHTS_ARGS[@]}"
+
+# Accuracy against the ground truth: the fused cloud is in COLMAP's frame, so align it first
+# (Sim(3) from the camera centres, igev_align), then compare with the true surface samples.
+"$BIN/igev_align" --model "$OUT/workspace/sparse" --reference "$OUT/scene/cams" --reference-format mvsnet \
+  --apply-to "$OUT/workspace/fused.ply" --out "$OUT/aligned" --no-model-output
+
+echo
+echo "run_demo: done. Outputs:"
+echo "  $OUT/scene/                      the demo images and their ground truth"
+echo "  $OUT/workspace/sparse/           COLMAP model (undistorted), images/ beside it"
+echo "  $OUT/workspace/depth_maps/       IGEV-MVS depth maps (PFM), previews/ as PNG"
+echo "  $OUT/workspace/fused.ply         fused coloured point cloud"
+echo "  $OUT/workspace/meshed-poisson.ply  mesh (also .obj)"
+echo "  $OUT/aligned/                    the cloud in the ground-truth frame + alignment report"
