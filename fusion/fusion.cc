@@ -420,7 +420,15 @@ void Fuser::EmitView(int index, const ViewPassResult& pass, io::PointCloud* clou
     io::WriteImageRaw(JoinPath(mask_dir, view.name + "_geo.png"), geo255);
     io::WriteImageRaw(JoinPath(mask_dir, view.name + "_final.png"), final255);
   }
-  const cv::Mat colors = ReferenceColors(view.image_path, pass.mask.size());
+  cv::Mat colors;
+  try {
+    colors = ReferenceColors(view.image_path, pass.mask.size());
+  } catch (const DataError& e) {
+    // Only the header was checked up front; a file that fails to decode costs its colours only.
+    if (!options_.skip_bad_views) throw;
+    LOG_WARNING << "View " << view.name << ": " << e.what() << "; its points are grey";
+    colors = cv::Mat(pass.mask.size(), CV_8UC3, cv::Scalar(128, 128, 128));
+  }
   const std::vector<Eigen::Vector3d> normals =
       options_.estimate_normals ? EstimateDepthMapNormals(pass.depth, pass.mask, cam, options_.normal_max_depth_jump)
                                 : std::vector<Eigen::Vector3d>();
