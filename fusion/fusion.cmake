@@ -6,7 +6,7 @@ igev_add_library(NAME igev_fusion
     view_cache.h view_cache.cc
     consistency.h consistency.cc
     point_normals.h point_normals.cc
-    fusion.h fusion.cc
+    fusion.h fusion.cc fusion_io.cc
     meshing.h meshing.cc
   PUBLIC_LINK_LIBS igev_io igev_base Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE_LINK_LIBS Open3D::Open3D nlohmann_json::nlohmann_json)

@@ -1,0 +1,78 @@
+// JSON summary and the file-writing entry point of fusion (fusion.h).
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "fusion/fusion.h"
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/logging.h"
+#include "io/point_cloud.h"
+
+namespace igev::fusion {
+
+void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summary, const FusionOptions& options) {
+  nlohmann::json j;
+  j["mode"] = summary.mode;
+  nlohmann::json opt;
+  opt["max_source_views"] = options.max_source_views;
+  if (options.mode == FusionMode::kDynamic) {
+    j["dynamic_search"] = summary.dynamic_search;
+    j["log_scale"] = summary.log_scale;
+    j["pixel_threshold_scale"] = std::pow(10.0, summary.log_scale) * 4;    // thre1
+    j["depth_threshold_scale"] = std::pow(10.0, summary.log_scale) * 1300;  // thre2
+    opt["target_ratio"] = options.dynamic_target_ratio;
+    opt["rounds"] = options.dynamic_rounds;
+    opt["log_scale_min"] = options.dynamic_log_scale_min;
+    opt["log_scale_max"] = options.dynamic_log_scale_max;
+    nlohmann::json rounds = nlohmann::json::array();
+    for (const SearchRound& r : summary.rounds) rounds.push_back({{"log_scale", r.log_scale}, {"mean_kept_ratio", r.mean_kept_ratio}});
+    j["rounds"] = rounds;
+  } else {
+    opt["geo_pixel_thres"] = options.geo_pixel_thres;
+    opt["geo_depth_thres"] = options.geo_depth_thres;
+    opt["geo_mask_thres"] = options.geo_mask_thres;
+    opt["photo_thres"] = options.photo_thres;
+  }
+  j["options"] = opt;
+  j["num_points"] = summary.num_points;
+  j["num_reference_views"] = summary.num_reference_views;
+  j["mean_kept_ratio"] = summary.mean_kept_ratio;
+  j["seconds"] = summary.seconds;
+  j["passes"] = summary.passes;
+  j["cache"] = {{"loads", summary.cache.misses},
+                {"hits", summary.cache.hits},
+                {"evictions", summary.cache.evictions},
+                {"peak_bytes", summary.cache.peak_bytes},
+                {"peak_entries", summary.cache.peak_entries}};
+  nlohmann::json views = nlohmann::json::array();
+  for (const ViewFusionStats& v : summary.views) {
+    nlohmann::json jv = {{"id", v.id}, {"name", v.name}, {"fused", v.fused}};
+    if (v.fused) {
+      jv["num_sources"] = v.num_sources;
+      jv["width"] = v.width;
+      jv["height"] = v.height;
+      jv["kept"] = v.kept;
+      jv["kept_ratio"] = v.kept_ratio;
+    }
+    if (!v.skipped.empty()) jv["skipped"] = v.skipped;
+    views.push_back(jv);
+  }
+  j["views"] = views;
+  WriteFileAtomically(path, [&](std::ostream& out) { out << j.dump(2) << "\n"; }, false);
+}
+
+FusionSummary RunFusion(const FusionInput& input, const FusionOptions& options, const std::string& output_dir,
+                        const std::string& ply_path) {
+  THROW_CHECK(!output_dir.empty());
+  CreateDirs(output_dir);
+  FusionResult result = FuseDepthMaps(input, options, JoinPath(output_dir, "mask"));
+  const std::string ply = ply_path.empty() ? JoinPath(output_dir, "fused.ply") : ply_path;
+  io::WritePointCloudPly(ply, result.cloud);
+  WriteFusionSummaryJson(JoinPath(output_dir, "fusion_summary.json"), result.summary, options);
+  LOG_INFO << "Wrote " << ply << " (" << result.cloud.size() << " points) and "
+           << JoinPath(output_dir, "fusion_summary.json");
+  return result.summary;
+}
+
+}  // namespace igev::fusion
