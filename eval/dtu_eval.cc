@@ -154,6 +154,10 @@ std::vector<Eigen::Vector3d> SampleMeshDtu(const io::TriangleMesh& mesh, double 
     // (i + 0.5) / n >= 1 for every i when n == 0, so such triangles add nothing (the port divides
     // by max(n, 1e-7) with the same effect).
     if (n1 < 1 || n2 < 1) continue;
+    // About half of the (n1+1)(n2+1) grid lands inside the triangle; refuse what cannot be held
+    // (the thinning indexes points with 32 bits).
+    THROW_CHECK_LT(static_cast<double>(points.size()) + (n1 + 1) * (n2 + 1) / 2, 4e9)
+        << "the mesh is too large to sample at density " << density;
     for (double i = 0; i <= n1; ++i) {
       const double a = (i + 0.5) / n1;
       for (double j = 0; j <= n2; ++j) {
