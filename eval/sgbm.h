@@ -1,14 +1,20 @@
 // OpenCV StereoSGBM (Hirschmüller 2008, semi-global block matching) as the classical baseline every
 // stereo report compares against, with one fixed, documented configuration and a dense output.
 //
-// Configuration (tuned once on the training pairs of ../shared/data, Middlebury 2014-Q and v2 mainly,
-// then fixed; the tuning grid and its numbers are in SgbmOptions' comments and the commit message):
+// Configuration (tuned once on training pairs of ../shared/data and then fixed; criterion: the
+// authors' Middlebury column, bad-2 on non-occluded pixels, per-image mean, on Middlebury 2014-Q,
+// with Middlebury v2 as the check):
 //   numDisparities   the dataset's maximum disparity (Middlebury ndisp, v2 info.txt, ...) + 1 rounded
 //                    up to a multiple of 16; a per-dataset default where the dataset gives none
 //                    (SgbmDefaultMaxDisparity: KITTI 191, ETH3D 63, Scene Flow 191).
-//   blockSize 5, P1 = 8·cn·bs², P2 = 32·cn·bs² (OpenCV's documented choice), cn = 3 (colour).
-//   mode MODE_HH (full 8-path SGM), uniquenessRatio 10, speckleWindowSize 100, speckleRange 2,
-//   disp12MaxDiff 1, preFilterCap 63.
+//   blockSize 3, P1 = 8·cn·bs², P2 = 32·cn·bs² (OpenCV's documented choice), cn = 3 (colour),
+//   MODE_SGBM_3WAY, uniquenessRatio 10, speckleWindowSize 100, speckleRange 2, disp12MaxDiff 1,
+//   preFilterCap 63.
+// Tuning grid (MB14-Q bad-2 noc / v2 bad-2 noc, %): blockSize 3/5/7 x mode
+// hh/3way/sgbm x uniqueness 5/10/15: best 3 / 3way / 10 = 9.24 / 4.22 (bs 5 hh 10: 10.61 / 4.84;
+// bs 7 sgbm 15: 11.97 / 5.34). Then one at a time: speckle window 0/50/200 = 9.95/9.52/9.82,
+// speckle range 1/4 = 9.53/9.49, disp12MaxDiff -1..2 no change, grey 9.72 / 3.64, preFilterCap
+// 31 = 9.48 / 3.80, 15 = 10.19 / 3.77; without the hole filling 17.37 / 9.64.
 // OpenCV marks pixels it cannot match (left border, failed uniqueness / left-right check,
 // speckles) invalid. Benchmarks need a value everywhere, so by default those holes are filled by
 // the KITTI devkit's background interpolation (FillInvalidBackground): each horizontal run of
@@ -37,13 +43,14 @@ struct SgbmOptions {
   // Number of disparities (multiple of 16); 0 derives it per pair from the pair's max disparity
   // (SgbmNumDisparities).
   int num_disparities = 0;
-  // Matching window side, odd, 1..11 (tuning: 5 beat 3 on Middlebury 2014-Q bad-2).
-  int block_size = 5;
+  // Matching window side, odd, 1..11 (tuning: 3 beat 5 and 7).
+  int block_size = 3;
   // Smoothness penalties: P1 = p1_factor·cn·bs², P2 = p2_factor·cn·bs² (OpenCV sample: 8 and 32).
   int p1_factor = 8;
   int p2_factor = 32;
-  // Aggregation paths: kHH = 8 paths (best on the tuning pairs), kSgbm / kSgbm3Way = 5 paths.
-  SgbmMode mode = SgbmMode::kHH;
+  // Aggregation: kSgbm3Way (5 paths, fastest, and best on the tuning pairs), kHH = 8 paths,
+  // kSgbm = 5 paths single-pass, kHH4 = 4 paths.
+  SgbmMode mode = SgbmMode::kSgbm3Way;
   // Margin in % by which the best cost must beat the second best (0 disables), 5..15 typical.
   int uniqueness_ratio = 10;
   // Speckle filter: connected regions below this many pixels whose disparity varies by at most

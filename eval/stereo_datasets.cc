@@ -213,7 +213,9 @@ std::vector<StereoSampleInfo> ListMiddlebury2001(const std::string& root, const 
       RequireFile(info.calib_path, "Middlebury v2 info.txt (GT scale)");
       const MiddleburyV2Info v2 = ReadMiddleburyV2Info(info.calib_path);
       info.gt_scale = v2.scale;
-      info.max_disparity = MaxDispFromNdisp(v2.ndisp);
+      // ndisp is the search range of the benchmark, not a strict bound: venus's GT reaches 19.125 px
+      // inside all.png with ndisp 19, so the bound is ndisp itself rather than ndisp − 1.
+      info.max_disparity = v2.ndisp;
       for (auto [file, field] : {std::pair<const char*, std::string*>{"nonocc.png", &info.nonocc_mask_path},
                                  std::pair<const char*, std::string*>{"all.png", &info.all_mask_path}}) {
         const std::string path = Join(dir, file);

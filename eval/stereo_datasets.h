@@ -19,7 +19,8 @@
 //                calib.txt (ReadMiddleburyCalib; ndisp bounds the disparity).
 //   Middlebury 2001/2003 ("v2", Scharstein & Szeliski) <root>/<scene>/imL.png, imR.png,
 //                groundtruth.png (8-bit, d = value / scale, 0 = unknown), info.txt (line 1 scale,
-//                line 2 ndisp: disparities in [0, ndisp − 1]), nonocc.png / all.png (255 = evaluate;
+//                line 2 ndisp, the search range: venus's GT reaches 19.125 px with ndisp 19, so
+//                max_disparity = ndisp), nonocc.png / all.png (255 = evaluate;
 //                "all" drops the unreliable border, "nonocc" also the occlusions). Palette PNGs
 //                are expanded by ReadImageGray.
 //   Middlebury 2005/2006 <root>/<scene>/view1.png (left), view5.png (right), disp1.png (8-bit,

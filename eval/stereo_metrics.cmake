@@ -6,3 +6,12 @@ target_sources(igev_eval PRIVATE
   stereo_datasets.h stereo_datasets.cc
   sgbm.h sgbm.cc
   stereo_metrics_run.h stereo_metrics_run.cc)
+
+igev_add_test(NAME eval_stereo_metrics_test CTEST_NAME eval/stereo_metrics_test
+  SRCS stereo_metrics_test.cc LINK_LIBS igev_eval)
+igev_add_test(NAME eval_stereo_datasets_test CTEST_NAME eval/stereo_datasets_test
+  SRCS stereo_datasets_test.cc LINK_LIBS igev_eval LABELS data)
+igev_add_test(NAME eval_sgbm_test CTEST_NAME eval/sgbm_test
+  SRCS sgbm_test.cc LINK_LIBS igev_eval LABELS data)
+igev_add_test(NAME eval_stereo_metrics_run_test CTEST_NAME eval/stereo_metrics_run_test
+  SRCS stereo_metrics_run_test.cc LINK_LIBS igev_eval nlohmann_json::nlohmann_json LABELS data)

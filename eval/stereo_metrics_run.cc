@@ -75,6 +75,14 @@ double HeadlineOf(const StereoHeadline& h, const StereoMethodSummary& s) {
   return HeadlineValue(h.name, v);
 }
 
+// One markdown table cell: no line breaks or pipes.
+std::string MdCell(std::string s) {
+  for (char& c : s) {
+    if (c == '|' || c == '\n' || c == '\r') c = ' ';
+  }
+  return s;
+}
+
 std::string SafeFileName(const std::string& name) {
   std::string out = name;
   for (char& c : out) {
@@ -322,7 +330,7 @@ std::string StereoReportMarkdown(const StereoEvalReport& report) {
         "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const StereoPairResult& r : report.results) {
     if (!r.ok) {
-      md << "| " << r.pair << " | " << r.method << " | failed: " << r.error << " |||||||||\n";
+      md << "| " << r.pair << " | " << r.method << " | failed: " << MdCell(r.error) << " | | | | | | | | | |\n";
       continue;
     }
     md << "| " << r.pair << " | " << r.method << " | all |" << MetricCells(ToValues(r.errors.all)) << " "
@@ -347,7 +355,9 @@ std::string StereoReportCsv(const StereoEvalReport& report) {
   };
   for (const StereoPairResult& r : report.results) {
     if (!r.ok) {
-      csv << dataset << "," << r.pair << "," << r.method << ",,,,,,,,,,,," << quote("failed: " + r.error) << "\n";
+      std::string error = r.error;
+      std::replace(error.begin(), error.end(), '\n', ' ');
+      csv << dataset << "," << r.pair << "," << r.method << ",,,,,,,,,,,," << quote("failed: " + error) << "\n";
       continue;
     }
     csv << dataset << "," << r.pair << "," << r.method << ",all,image," << CsvCells(ToValues(r.errors.all)) << ","
