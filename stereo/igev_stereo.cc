@@ -109,6 +109,8 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   const int64_t batch = left.size(0);
   const InputPadder padder(left.size(2), left.size(3), 32);
   const auto device = desc->weight.device();
+  // float32 as the authors' evaluation; float64 weights run everything in float64 (a debugging aid).
+  const auto dtype = desc->weight.scalar_type() == torch::kFloat64 ? torch::kFloat64 : torch::kFloat32;
   const bool training = is_training();
   const auto fmt2d = options_.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
   const auto fmt3d = options_.channels_last ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous;
@@ -117,7 +119,8 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     if (trace != nullptr) (*trace)[name] = x.detach().contiguous().clone();
   };
   const bool fused = options_.volume_mode == VolumeMode::kFused ||
-                     (options_.volume_mode == VolumeMode::kAuto && device.is_cpu() && !torch::GradMode::is_enabled());
+                     (options_.volume_mode == VolumeMode::kAuto && device.is_cpu() && !torch::GradMode::is_enabled() &&
+                      dtype == torch::kFloat32);
   if (fused) {
     THROW_CHECK(device.is_cpu()) << "VolumeMode::kFused runs on CPU only";
     THROW_CHECK(!torch::GradMode::is_enabled()) << "VolumeMode::kFused has no autograd; use kReference to train";
@@ -128,7 +131,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
 
   // ---- Normalisation 2·(x/255) − 1 of the padded 0..255 images (padding commutes with it).
   auto normalise = [&](const torch::Tensor& image) {
-    return cl(padder.Pad(image.to(device, torch::kFloat32)).div(255.0).mul(2.0).sub(1.0));
+    return cl(padder.Pad(image.to(device, dtype)).div(255.0).mul(2.0).sub(1.0));
   };
   const torch::Tensor image1 = normalise(left);
   const torch::Tensor image2 = normalise(right);
@@ -161,8 +164,8 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   features_right[0] = cl(torch::cat({features_right[0], stem_4xy.narrow(0, batch, batch)}, 1));
   for (size_t k = 1; k < features_left.size(); ++k) features_left[k] = cl(features_left[k]);
   const torch::Tensor match = desc->forward(conv->forward(torch::cat({features_left[0], features_right[0]}, 0)));
-  const torch::Tensor match_left = match.narrow(0, 0, batch).to(torch::kFloat32);
-  const torch::Tensor match_right = match.narrow(0, batch, batch).to(torch::kFloat32);
+  const torch::Tensor match_left = match.narrow(0, 0, batch).to(dtype);
+  const torch::Tensor match_right = match.narrow(0, batch, batch).to(dtype);
   features_right.clear();
   stage.Lap(&timings_.features);
 
@@ -218,7 +221,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   stage.Lap(&timings_.context);
 
   // ---- Combined geometry encoding volume (float32, outside autocast in the Python code).
-  const CombinedGeoEncodingVolume geo_fn(match_left, match_right, geo_encoding_volume.to(torch::kFloat32),
+  const CombinedGeoEncodingVolume geo_fn(match_left, match_right, geo_encoding_volume.to(dtype),
                                          options_.corr_levels, options_.corr_radius);
   stage.Lap(&timings_.geo_volume);
 
@@ -263,7 +266,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   out.disparity = out.disparities.back();
   out.disparity_quarter = disp;
   if (!test_mode) {
-    out.init_disparity = padder.Unpad(core::ContextUpsample(init_disp * 4., spx_pred.to(torch::kFloat32)).unsqueeze(1));
+    out.init_disparity = padder.Unpad(core::ContextUpsample(init_disp * 4., spx_pred.to(dtype)).unsqueeze(1));
     stage.Lap(&timings_.upsample);
   }
   timings_.total = total_timer.ElapsedSeconds();

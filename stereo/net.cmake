@@ -4,3 +4,31 @@ igev_add_library(NAME igev_stereo_net
     stereo_modules.h stereo_modules.cc
     igev_stereo.h igev_stereo.cc
   PUBLIC_LINK_LIBS igev_core)
+
+igev_add_test(NAME igev_stereo_modules_test CTEST_NAME stereo/stereo_modules_test
+  SRCS stereo_modules_test.cc
+  LINK_LIBS igev_stereo_net)
+
+if(TARGET igev_state_dict)
+  igev_add_test(NAME igev_stereo_test CTEST_NAME stereo/igev_stereo_test
+    SRCS igev_stereo_test.cc
+    LINK_LIBS igev_stereo_net igev_state_dict
+    LABELS data)
+endif()
+
+# igev_stereo_matcher: the stereo controller (a rectified pair in, a disparity map out), the
+# calibration / depth / point-cloud helpers and RunStereo (the igev_stereo command), joining the
+# network and igev_io; torch stays out of its headers.
+if(NOT IGEV_NETWORK_ONLY AND TARGET igev_io AND TARGET igev_state_dict)
+  igev_add_library(NAME igev_stereo_matcher
+    SRCS
+      stereo_matcher.h stereo_matcher.cc
+      stereo_calib.h stereo_calib.cc
+      stereo_runner.h stereo_runner.cc
+    PUBLIC_LINK_LIBS igev_io igev_base
+    PRIVATE_LINK_LIBS igev_stereo_net igev_state_dict)
+  igev_add_test(NAME igev_stereo_matcher_test CTEST_NAME stereo/stereo_matcher_test
+    SRCS stereo_matcher_test.cc
+    LINK_LIBS igev_stereo_matcher igev_stereo_net igev_state_dict
+    LABELS data)
+endif()

@@ -207,10 +207,12 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
   const int64_t d = geo_volume.size(2);
 
   // All-pairs correlation: einsum('aijk,aijh->ajkh') = per row y, L(w×C) · R(C×w).
-  const torch::Tensor l = match_left.to(torch::kFloat32).permute({0, 2, 3, 1});   // (B,h,w,C)
-  const torch::Tensor r = match_right.to(torch::kFloat32).permute({0, 2, 1, 3});  // (B,h,C,w)
+  // float32 (Python: .float()), or float64 when the inputs are.
+  const auto dtype = match_left.scalar_type() == torch::kFloat64 ? torch::kFloat64 : torch::kFloat32;
+  const torch::Tensor l = match_left.to(dtype).permute({0, 2, 3, 1});   // (B,h,w,C)
+  const torch::Tensor r = match_right.to(dtype).permute({0, 2, 1, 3});  // (B,h,C,w)
   torch::Tensor init_corr = torch::matmul(l, r).reshape({n, width_}).contiguous();
-  torch::Tensor geo = geo_volume.to(torch::kFloat32).permute({0, 3, 4, 1, 2}).reshape({n, geo_channels_, d}).contiguous();
+  torch::Tensor geo = geo_volume.to(dtype).permute({0, 3, 4, 1, 2}).reshape({n, geo_channels_, d}).contiguous();
 
   // avg_pool2d(kernel [1,2], stride [1,2]) over the last axis (odd lengths drop the last entry).
   auto pool = [](const torch::Tensor& v) {
@@ -240,7 +242,7 @@ torch::Tensor CombinedGeoEncodingVolume::LookupReference(const torch::Tensor& di
   const int64_t k = 2 * radius_ + 1;
   const auto opts = geo_pyramid_[0].options().requires_grad(false);
   const torch::Tensor dx = torch::linspace(-radius_, radius_, k, opts).view({1, k});
-  const torch::Tensor flat_disp = disp.detach().to(torch::kFloat32).permute({0, 2, 3, 1}).reshape({n, 1});
+  const torch::Tensor flat_disp = disp.detach().to(geo_pyramid_[0].scalar_type()).permute({0, 2, 3, 1}).reshape({n, 1});
   const torch::Tensor coords =
       torch::arange(width_, opts).view({1, 1, width_}).expand({batch_, height_, width_}).reshape({n, 1});
   std::vector<torch::Tensor> out;
@@ -257,7 +259,8 @@ torch::Tensor CombinedGeoEncodingVolume::LookupReference(const torch::Tensor& di
 }
 
 torch::Tensor CombinedGeoEncodingVolume::LookupFused(const torch::Tensor& disp) const {
-  THROW_CHECK(geo_pyramid_[0].device().is_cpu()) << "the fused lookup runs on CPU";
+  THROW_CHECK(geo_pyramid_[0].device().is_cpu() && geo_pyramid_[0].scalar_type() == torch::kFloat32)
+      << "the fused lookup runs on float32 CPU tensors";
   const int64_t n = batch_ * height_ * width_;
   const int64_t k = 2 * radius_ + 1;
   const int64_t channels = this->channels();

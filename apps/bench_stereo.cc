@@ -1,0 +1,186 @@
+// bench_stereo: speed and memory of the IGEV-Stereo network on synthetic pairs.
+//
+//   bench_stereo [--sizes 960x544,1248x384] [--iters 32,16] [--repeats 3] [--warmup 1]
+//                [--threads 0] [--weights W] [--reference] [--json out.json]
+//
+// For every size × iteration count: median wall time of the whole forward (test mode, inference
+// mode, float32) and of each stage (features, cost volume, aggregation, context, geometry
+// volume, lookups, update block, upsampling; per-iteration figures are the stage total / iters),
+// and the peak resident memory of the process during the runs (VmHWM after resetting it through
+// /proc/self/clear_refs). --reference runs the code paths that follow the Python ops one to one
+// (no channels-last, unfused GRU, tensor-op volumes) to show what the speed-ups buy.
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/logging.h"
+#include "stereo/core/runtime.h"
+#include "stereo/core/state_dict.h"
+#include "stereo/igev_stereo.h"
+
+namespace {
+
+using namespace igev;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Resident-set figures of this process from /proc/self/status, in MiB (0 where unavailable).
+double ReadStatusMiB(const std::string& key) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(key + ":", 0) == 0) {
+      std::istringstream s(line.substr(key.size() + 1));
+      double kb = 0;
+      s >> kb;
+      return kb / 1024.0;
+    }
+  }
+  return 0;
+}
+
+// Resets VmHWM to the current RSS (Linux >= 4.0); false where not permitted.
+bool ResetPeakRss() {
+  std::ofstream out("/proc/self/clear_refs");
+  if (!out) return false;
+  out << "5";
+  return static_cast<bool>(out.flush());
+}
+
+std::vector<std::pair<int, int>> ParseSizes(const std::string& text) {
+  std::vector<std::pair<int, int>> sizes;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    int w = 0, h = 0;
+    char x = 0;
+    std::istringstream is(item);
+    if (!(is >> w >> x >> h) || x != 'x' || w <= 0 || h <= 0) throw Error("bad size '" + item + "' (expected WxH)");
+    sizes.emplace_back(w, h);
+  }
+  return sizes;
+}
+
+std::vector<int> ParseInts(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) out.push_back(std::stoi(item));
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"IGEV-Stereo benchmark: median time per stage and peak memory"};
+  std::string sizes_text = "960x544,1248x384";
+  std::string iters_text = "32,16";
+  int repeats = 3, warmup = 1, threads = 0;
+  std::string weights, json_path;
+  bool reference = false;
+  app.add_option("--sizes", sizes_text, "Comma-separated WxH input sizes");
+  app.add_option("--iters", iters_text, "Comma-separated GRU iteration counts");
+  app.add_option("--repeats", repeats, "Timed runs per configuration (median reported)")->check(CLI::Range(1, 100));
+  app.add_option("--warmup", warmup, "Untimed runs per size first (oneDNN primitive creation)")->check(CLI::Range(0, 10));
+  app.add_option("--threads", threads, "CPU threads (0: all cores)");
+  app.add_option("--weights", weights, "Checkpoint to load (default: seeded random weights; speed is the same)");
+  app.add_flag("--reference", reference, "Python-like paths: no channels-last, unfused GRU, tensor-op volumes");
+  app.add_option("--json", json_path, "Also write the results as JSON here");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const auto sizes = ParseSizes(sizes_text);
+    const std::vector<int> iters_list = ParseInts(iters_text);
+    const int num_threads = core::SetNumThreads(threads);
+    torch::manual_seed(0);
+    stereo::IGEVStereoOptions options;
+    if (reference) {
+      options.channels_last = false;
+      options.fused_gru = false;
+      options.volume_mode = stereo::VolumeMode::kReference;
+    }
+    stereo::IGEVStereo net(options);
+    if (!weights.empty()) core::LoadStateDictStrict(*net, core::LoadCheckpoint(weights, "module."), weights);
+    net->eval();
+    net->set_timing(true);
+    torch::InferenceMode inference;
+    LOG_INFO << "bench_stereo: " << num_threads << " threads, " << (reference ? "reference" : "optimised")
+             << " paths, oneDNN " << (at::hasMKLDNN() ? "available" : "absent");
+    nlohmann::json report = nlohmann::json::array();
+    std::ostringstream table;
+    table << "| size (WxH) | iters | total s | features | cost vol | aggregation | context | geo vol | lookup/it | update/it "
+             "| upsample | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& [w, h] : sizes) {
+      const torch::Tensor left = torch::rand({1, 3, h, w}) * 255;
+      const torch::Tensor right = torch::roll(left, {-8}, {3});
+      for (int i = 0; i < warmup; ++i) {
+        net->set_iterations(1);
+        net->forward(left, right);
+      }
+      for (int iters : iters_list) {
+        net->set_iterations(iters);
+        ResetPeakRss();
+        std::vector<double> total, features, cost, agg, context, geo, lookup, update, upsample;
+        for (int r = 0; r < repeats; ++r) {
+          net->forward(left, right);
+          const stereo::IGEVStereoTimings& t = net->timings();
+          total.push_back(t.total);
+          features.push_back(t.features);
+          cost.push_back(t.cost_volume);
+          agg.push_back(t.aggregation);
+          context.push_back(t.context);
+          geo.push_back(t.geo_volume);
+          lookup.push_back(t.lookup);
+          update.push_back(t.update);
+          upsample.push_back(t.upsample);
+          LOG_INFO << w << "x" << h << " iters " << iters << " run " << r + 1 << "/" << repeats << ": " << t.total << " s";
+        }
+        const double peak = ReadStatusMiB("VmHWM");
+        char line[512];
+        std::snprintf(line, sizeof(line), "| %dx%d | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.4f | %.3f | %.2f | %.0f |\n",
+                      w, h, iters, Median(total), Median(features), Median(cost), Median(agg), Median(context),
+                      Median(geo), Median(lookup) / iters, Median(update) / iters, Median(upsample), peak);
+        table << line;
+        report.push_back({{"width", w},
+                          {"height", h},
+                          {"iterations", iters},
+                          {"repeats", repeats},
+                          {"threads", num_threads},
+                          {"reference_paths", reference},
+                          {"total_s", Median(total)},
+                          {"total_runs_s", total},
+                          {"features_s", Median(features)},
+                          {"cost_volume_s", Median(cost)},
+                          {"aggregation_s", Median(agg)},
+                          {"context_s", Median(context)},
+                          {"geo_volume_s", Median(geo)},
+                          {"lookup_s", Median(lookup)},
+                          {"update_s", Median(update)},
+                          {"upsample_s", Median(upsample)},
+                          {"peak_rss_mib", peak}});
+      }
+    }
+    std::cout << table.str() << std::flush;
+    if (!json_path.empty()) {
+      WriteFileAtomically(json_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; }, /*binary=*/false);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "bench_stereo: error: " << e.what() << std::endl;
+    return EXIT_FAILURE;
+  }
+  return EXIT_SUCCESS;
+}

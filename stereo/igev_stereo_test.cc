@@ -1,0 +1,303 @@
+// Parity of the IGEV-Stereo port with the authors' PyTorch code, on CPU in float32, against
+// ../shared/fixtures/igev_stereo (see its README): the state_dict structure of
+// ../shared/docs/igev_stereo_state_dict.txt, strict checkpoint loading, every recorded intermediate
+// of case_a within 1e-4·max(1, max|x|), final disparities within 1e-3 px, case_b, padding of sizes
+// that are not multiples of 32, a wrong checkpoint rejected with named keys, and one training step.
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "io/base/check.h"
+#include "stereo/core/module_util.h"
+#include "stereo/core/runtime.h"
+#include "stereo/core/state_dict.h"
+#include "stereo/igev_stereo.h"
+#include "tests/testing.h"
+
+namespace igev::stereo {
+namespace {
+
+using TensorMap = std::map<std::string, torch::Tensor>;
+namespace F = torch::nn::functional;
+
+constexpr double kIntermediateTol = 1e-4;  // relative to max(1, max|x|)
+constexpr double kDisparityTol = 1e-3;     // pixels
+
+double MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) {
+  return (a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().max().item<double>();
+}
+
+std::string ShapeString(const torch::Tensor& t) {
+  std::ostringstream s;
+  s << "[";
+  for (int64_t i = 0; i < t.dim(); ++i) s << (i ? "," : "") << t.size(i);
+  s << "]";
+  return s.str();
+}
+
+IGEVStereo LoadNet(const std::string& weights, const IGEVStereoOptions& options) {
+  IGEVStereo net(options);
+  core::LoadStateDictStrict(*net, core::LoadCheckpoint(weights, "module."), weights);
+  net->eval();
+  return net;
+}
+
+void ExpectClose(const std::string& name, const torch::Tensor& actual, const torch::Tensor& expected, double tol,
+                 bool relative) {
+  ASSERT_TRUE(actual.defined()) << name << " was not produced";
+  ASSERT_EQ(actual.sizes(), expected.sizes()) << name;
+  const double scale = relative ? std::max(1.0, expected.abs().max().item<double>()) : 1.0;
+  const double diff = MaxAbsDiff(actual, expected);
+  EXPECT_LE(diff, tol * scale) << name << ": max |diff| " << diff << " (tolerance " << tol * scale << ")";
+}
+
+class IGEVStereoParity : public ::testing::Test {
+ protected:
+  void SetUp() override { core::SetNumThreads(); }
+};
+
+// ---- Structure (no weights needed, only the manifest).
+
+TEST(IGEVStereoStructure, NamesShapesAndOrderMatchManifest) {
+  IGEV_SHARED_OR_SKIP(manifest_path, "docs/igev_stereo_state_dict.txt");
+  std::ifstream in(manifest_path);
+  ASSERT_TRUE(in.good());
+  std::vector<std::pair<std::string, std::string>> expected;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const size_t space = line.find(' ');
+    ASSERT_NE(space, std::string::npos) << line;
+    expected.emplace_back(line.substr(0, space), line.substr(space + 1));
+  }
+  IGEVStereo net;
+  const auto state = core::StateDictTensors(*net);
+  ASSERT_EQ(state.size(), expected.size());
+  for (size_t i = 0; i < state.size(); ++i) {
+    EXPECT_EQ(state[i].first, expected[i].first) << "entry " << i;
+    EXPECT_EQ(ShapeString(state[i].second), expected[i].second) << state[i].first;
+  }
+}
+
+TEST(IGEVStereoStructure, CountsAndAliasesMatchThePythonModel) {
+  IGEVStereo net;
+  const auto state = core::StateDictTensors(*net);
+  // 770 state_dict entries; 12,598,114 parameters (reference §4), aliased BatchNorms counted once.
+  EXPECT_EQ(state.size(), 770u);
+  EXPECT_EQ(CountUniqueParameters(*net), 12598114);
+  EXPECT_EQ(state.front().first, "cnet.norm1.weight");
+  EXPECT_EQ(state.back().first, "classifier.weight");
+  // norm3 and downsample.1 are one module: the same storage under both names.
+  std::map<std::string, torch::Tensor> by_name(state.begin(), state.end());
+  for (const std::string layer : {"layer2", "layer3", "layer4", "layer5"}) {
+    const std::string a = "cnet." + layer + ".0.norm3.running_var";
+    const std::string b = "cnet." + layer + ".0.downsample.1.running_var";
+    ASSERT_TRUE(by_name.count(a) && by_name.count(b)) << layer;
+    EXPECT_EQ(by_name[a].data_ptr(), by_name[b].data_ptr()) << layer;
+  }
+  EXPECT_FALSE(by_name.count("cnet.layer1.0.norm3.weight")) << "identity shortcuts have no norm3";
+}
+
+TEST(IGEVStereoStructure, OptionsAreChecked) {
+  IGEVStereoOptions options;
+  options.max_disp = 200;
+  EXPECT_THROW(IGEVStereo{options}, igev::Error);
+  options = IGEVStereoOptions();
+  options.iterations = 0;
+  EXPECT_THROW(IGEVStereo{options}, igev::Error);
+  options = IGEVStereoOptions();
+  options.n_gru_layers = 4;
+  EXPECT_THROW(IGEVStereo{options}, igev::Error);
+  options = IGEVStereoOptions();
+  options.mixed_precision = true;
+  EXPECT_THROW(IGEVStereo{options}, igev::Error);
+}
+
+TEST(IGEVStereoStructure, RejectsMismatchedInputs) {
+  IGEVStereoOptions options;
+  options.iterations = 1;
+  IGEVStereo net(options);
+  net->eval();
+  torch::NoGradGuard no_grad;
+  EXPECT_THROW(net->forward(torch::zeros({1, 3, 64, 64}), torch::zeros({1, 3, 64, 96})), igev::Error);
+  EXPECT_THROW(net->forward(torch::zeros({1, 1, 64, 64}), torch::zeros({1, 1, 64, 64})), igev::Error);
+}
+
+// ---- Parity.
+
+TEST_F(IGEVStereoParity, CaseAEveryIntermediate) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
+  IGEV_SHARED_OR_SKIP(case_a, "fixtures/igev_stereo/case_a.pt");
+  IGEVStereoOptions options;
+  options.iterations = 6;
+  IGEVStereo net = LoadNet(weights, options);
+  const TensorMap fx = core::LoadTensorFile(case_a);
+  torch::NoGradGuard no_grad;
+  IGEVStereoTrace trace;
+  const IGEVStereoOutput out = net->forward(fx.at("left"), fx.at("right"), /*test_mode=*/false, &trace);
+  int compared = 0;
+  for (const auto& [name, expected] : fx) {
+    if (name.rfind("hook.", 0) != 0) continue;
+    ASSERT_TRUE(trace.count(name)) << "no intermediate recorded for " << name;
+    ExpectClose(name, trace.at(name), expected, kIntermediateTol, /*relative=*/true);
+    ++compared;
+  }
+  EXPECT_EQ(compared, 39);
+  ExpectClose("init_disp", out.init_disparity, fx.at("init_disp"), kDisparityTol, false);
+  ASSERT_EQ(out.disparities.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
+    ExpectClose("pred_" + std::to_string(i), out.disparities[i], fx.at("pred_" + std::to_string(i)), kDisparityTol, false);
+  }
+  // Test mode: only the last prediction, the same numbers.
+  const IGEVStereoOutput test = net->forward(fx.at("left"), fx.at("right"));
+  ASSERT_EQ(test.disparities.size(), 1u);
+  EXPECT_FALSE(test.init_disparity.defined());
+  ExpectClose("test_mode_out", test.disparity, fx.at("test_mode_out"), kDisparityTol, false);
+  EXPECT_EQ(test.disparity_quarter.sizes(), (std::vector<int64_t>{1, 1, 32, 40}));
+}
+
+TEST_F(IGEVStereoParity, CaseAReferencePathsWithoutSpeedUps) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
+  IGEV_SHARED_OR_SKIP(case_a, "fixtures/igev_stereo/case_a.pt");
+  IGEVStereoOptions options;
+  options.iterations = 6;
+  options.volume_mode = VolumeMode::kReference;
+  options.channels_last = false;
+  options.fused_gru = false;
+  IGEVStereo net = LoadNet(weights, options);
+  const TensorMap fx = core::LoadTensorFile(case_a);
+  torch::NoGradGuard no_grad;
+  const IGEVStereoOutput out = net->forward(fx.at("left"), fx.at("right"));
+  ExpectClose("test_mode_out", out.disparity, fx.at("test_mode_out"), kDisparityTol, false);
+}
+
+TEST_F(IGEVStereoParity, CaseBOutputs) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
+  IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_stereo/case_b.pt");
+  IGEVStereoOptions options;
+  options.iterations = 3;
+  options.keep_all_iterations = true;
+  IGEVStereo net = LoadNet(weights, options);
+  const TensorMap fx = core::LoadTensorFile(case_b);
+  torch::InferenceMode inference;
+  const IGEVStereoOutput out = net->forward(fx.at("left"), fx.at("right"));
+  ASSERT_EQ(out.disparities.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    ExpectClose("pred_" + std::to_string(i), out.disparities[i], fx.at("pred_" + std::to_string(i)), kDisparityTol, false);
+  }
+  ExpectClose("test_mode_out", out.disparity, fx.at("test_mode_out"), kDisparityTol, false);
+  // Train-mode output of an eval-mode network gives the initial disparity as well.
+  const IGEVStereoOutput train_out = net->forward(fx.at("left"), fx.at("right"), /*test_mode=*/false);
+  ExpectClose("init_disp", train_out.init_disparity, fx.at("init_disp"), kDisparityTol, false);
+}
+
+// A size that is not a multiple of 32 is padded inside exactly as pad → model → unpad of the
+// authors' demo with InputPadder (replicate, split [w//2, w−w//2, h//2, h−h//2]).
+TEST_F(IGEVStereoParity, InternalPaddingEqualsTheDemoPath) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
+  IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_stereo/case_b.pt");
+  IGEVStereoOptions options;
+  options.iterations = 2;
+  IGEVStereo net = LoadNet(weights, options);
+  const TensorMap fx = core::LoadTensorFile(case_b);
+  torch::NoGradGuard no_grad;
+  // 96×256 cropped to 83×229: pad 13 rows (6 top, 7 bottom) and 27 columns (13 left, 14 right).
+  const torch::Tensor left = fx.at("left").narrow(2, 5, 83).narrow(3, 11, 229);
+  const torch::Tensor right = fx.at("right").narrow(2, 5, 83).narrow(3, 11, 229);
+  const torch::Tensor out = net->forward(left, right).disparity;
+  ASSERT_EQ(out.sizes(), (std::vector<int64_t>{1, 1, 83, 229}));
+  auto pad = [](const torch::Tensor& x) { return F::pad(x, F::PadFuncOptions({13, 14, 6, 7}).mode(torch::kReplicate)); };
+  const torch::Tensor padded = net->forward(pad(left), pad(right)).disparity;
+  ASSERT_EQ(padded.sizes(), (std::vector<int64_t>{1, 1, 96, 256}));
+  EXPECT_LE(MaxAbsDiff(out, padded.narrow(2, 6, 83).narrow(3, 13, 229)), 1e-5);
+  EXPECT_TRUE(torch::isfinite(out).all().item<bool>());
+}
+
+TEST_F(IGEVStereoParity, WrongCheckpointFailsWithNamedKeys) {
+  IGEV_SHARED_OR_SKIP(mvs_weights, "fixtures/igev_mvs/weights.ckpt");
+  IGEVStereo net;
+  try {
+    core::LoadStateDictStrict(*net, core::LoadCheckpoint(mvs_weights, "module."), mvs_weights);
+    FAIL() << "the MVS checkpoint must not load into IGEV-Stereo";
+  } catch (const igev::Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("weights.ckpt"), std::string::npos) << message;
+    EXPECT_NE(message.find("cnet.conv1.weight"), std::string::npos) << "a missing stereo key is named";
+    EXPECT_NE(message.find("conv_hidden_1.weight"), std::string::npos) << "an unexpected MVS key is named";
+    EXPECT_NE(message.find("update_block.encoder.convc1.weight"), std::string::npos) << "a shape mismatch is named";
+  }
+}
+
+// One training step of the authors' train_stereo.py on case_b's inputs (train mode, 3 iterations):
+// sequence_loss, backward, clip_grad_norm_(1.0).
+TEST_F(IGEVStereoParity, TrainingStepMatchesTheReference) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
+  IGEV_SHARED_OR_SKIP(case_b_path, "fixtures/igev_stereo/case_b.pt");
+  IGEV_SHARED_OR_SKIP(step_path, "fixtures/igev_stereo/train_step.pt");
+  const TensorMap inputs = core::LoadTensorFile(case_b_path);
+  const TensorMap fx = core::LoadTensorFile(step_path);
+  IGEVStereoOptions options;
+  options.iterations = 3;
+  IGEVStereo net = LoadNet(weights, options);
+  net->train();
+  const IGEVStereoOutput out = net->forward(inputs.at("left"), inputs.at("right"), /*test_mode=*/false);
+  ASSERT_EQ(out.disparities.size(), 3u);
+  // sequence_loss: valid = (valid >= 0.5) & (|gt| < 192); smooth L1 (β = 1) on the initial
+  // disparity + Σ γ'^(N−1−i)·mean L1, γ' = 0.9^(15/(N−1)).
+  const torch::Tensor gt = fx.at("disp_gt");
+  const torch::Tensor valid = ((fx.at("valid") >= 0.5) & (gt.abs().squeeze(1) < 192)).unsqueeze(1);
+  torch::Tensor loss = F::smooth_l1_loss(out.init_disparity.masked_select(valid), gt.masked_select(valid));
+  const int n = static_cast<int>(out.disparities.size());
+  const double gamma = std::pow(0.9, 15.0 / (n - 1));
+  for (int i = 0; i < n; ++i) {
+    loss = loss + std::pow(gamma, n - 1 - i) * (out.disparities[i] - gt).abs().masked_select(valid).mean();
+  }
+  EXPECT_NEAR(loss.item<double>(), fx.at("loss").item<double>(), 1e-4 * fx.at("loss").item<double>());
+  loss.backward();
+  // Aliased parameters once, as PyTorch's model.parameters().
+  const double norm = torch::nn::utils::clip_grad_norm_(UniqueParameters(*net), 1.0);
+  const double expected_norm = fx.at("grad_norm_before_clip").item<double>();
+  EXPECT_NEAR(norm, expected_norm, 1e-3 * expected_norm);
+  // Tolerances. The gradients of the parameters far from the loss, upstream of the train-mode
+  // BatchNorms and of the volume lookups (the six below), carry about 1% float32 noise: the same
+  // step run here in float32 and in float64 differs by 0.4–0.9% of their max on exactly these
+  // (and by <= 2e-4 on the others), so the float32 reference cannot be matched closer. For them
+  // the max error is bounded at 3% and the direction must agree (cosine >= 0.999); the others
+  // must match within 2e-3 of their max.
+  const std::vector<std::string> noisy = {"feature.conv_stem.weight", "cnet.conv1.weight",
+                                          "cnet.layer1.0.conv1.weight", "corr_stem.conv.weight", "desc.weight",
+                                          "update_block.encoder.convc1.weight"};
+  int checked = 0;
+  const auto params = net->named_parameters();
+  for (const auto& [name, expected] : fx) {
+    if (name.rfind("grad.", 0) != 0) continue;
+    const std::string param = name.substr(5);
+    const torch::Tensor* p = params.find(param);
+    ASSERT_NE(p, nullptr) << name;
+    ASSERT_TRUE(p->grad().defined()) << name;
+    const torch::Tensor g = p->grad().to(torch::kFloat64).flatten(), e = expected.to(torch::kFloat64).flatten();
+    const double scale = e.abs().max().item<double>();
+    const bool is_noisy = std::find(noisy.begin(), noisy.end(), param) != noisy.end();
+    EXPECT_LE(MaxAbsDiff(g, e), (is_noisy ? 3e-2 : 2e-3) * scale + 1e-9) << name;
+    const double cosine = (g * e).sum().item<double>() / (g.norm().item<double>() * e.norm().item<double>());
+    EXPECT_GE(cosine, 0.999) << name;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 13);
+  const auto buffers = net->named_buffers();
+  const torch::Tensor* mean = buffers.find("cost_agg.conv1.0.bn.running_mean");
+  const torch::Tensor* var = buffers.find("cost_agg.conv1.0.bn.running_var");
+  ASSERT_TRUE(mean != nullptr && var != nullptr);
+  EXPECT_LE(MaxAbsDiff(*mean, fx.at("running_mean_after.cost_agg.conv1.0.bn")), 1e-4);
+  EXPECT_LE(MaxAbsDiff(*var, fx.at("running_var_after.cost_agg.conv1.0.bn")), 1e-4);
+}
+
+}  // namespace
+}  // namespace igev::stereo

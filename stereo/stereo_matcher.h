@@ -1,0 +1,73 @@
+// The stereo controller: a rectified pair in, a disparity map out, reproducing the authors' demo
+// path (IGEV-Stereo/demo_imgs.py) exactly: images read as 8-bit RGB (grayscale tiled to 3
+// channels, alpha dropped, as PIL's convert('RGB')), fed as float 0..255, replicate-padded to
+// multiples of 32 (InputPadder, split [w//2, w−w//2, h//2, h−h//2]), `iterations` GRU updates in
+// test mode, and the padding cropped off. No LibTorch in this header (pimpl), so apps and the
+// evaluation code can use it as a plain library.
+//
+// Disparity convention: CV_32FC1 of the left image's size, positive, in pixels: the left pixel
+// (x, y) matches the right pixel (x − d, y).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+namespace igev::stereo {
+
+struct StereoMatcherOptions {
+  // Checkpoint: the authors' .pth (OrderedDict with 'module.' prefixes) or ours
+  // ({'model': ...}). Required: the caller resolves defaults (apps use apps::DefaultModelPath).
+  std::string weights;
+  // GRU iterations in test mode (demo_imgs.py --valid_iters 32; save_disp.py uses 16 for KITTI).
+  int iterations = 32;
+  // Maximum disparity of the gwc volume at full resolution (--max_disp 192; multiple of 32).
+  int max_disp = 192;
+  // "cpu", "cuda" or "cuda:N" (CUDA only when LibTorch has it).
+  std::string device = "cpu";
+  // LibTorch intra-op threads; <= 0: all cores.
+  int num_threads = 0;
+
+  // Throws igev::Error naming the bad field.
+  void Check() const;
+};
+
+// A decoded pair, validated: both 8-bit RGB (CV_8UC3) of one size; `grayscale` when both inputs
+// were single-channel (tiled to RGB).
+struct StereoPairImages {
+  cv::Mat left_rgb, right_rgb;
+  bool grayscale = false;
+};
+
+// Reads and validates a pair. Throws igev::DataError naming the file for a missing or unreadable
+// image, an image that is not 8-bit, a grayscale image paired with a colour one, or sizes that
+// differ.
+StereoPairImages ReadStereoPair(const std::string& left_path, const std::string& right_path);
+
+class StereoMatcher {
+ public:
+  // Loads the network and the weights (strictly: every key and shape must match). Throws
+  // igev::DataError / igev::Error naming the weights file if it is missing or not an IGEV-Stereo
+  // checkpoint, igev::Error for bad options.
+  explicit StereoMatcher(const StereoMatcherOptions& options);
+  ~StereoMatcher();
+  StereoMatcher(const StereoMatcher&) = delete;
+  StereoMatcher& operator=(const StereoMatcher&) = delete;
+
+  // left/right: CV_8UC3 RGB (as io::ReadImageRgb returns) or CV_32FC3 RGB in 0..255, one size,
+  // at least 1×1. Returns the disparity (CV_32FC1, left image size).
+  cv::Mat Match(const cv::Mat& left_rgb, const cv::Mat& right_rgb);
+  // ReadStereoPair + Match.
+  cv::Mat MatchFiles(const std::string& left_path, const std::string& right_path);
+
+  const StereoMatcherOptions& options() const;
+  // Wall-clock seconds of the last Match (network only, without image reading).
+  double last_seconds() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace igev::stereo
