@@ -175,6 +175,65 @@ std::string DimsString(const std::vector<size_t>& dims) {
   return s;
 }
 
+// libmatio's v4 reader trusts the sizes in each record header (a 28-byte file with a bogus name
+// length made it allocate and clear 1.6 GB). v5 / v7.3 files start with a 128-byte header whose last
+// two bytes are the endian indicator "IM" or "MI"; anything else is what libmatio would try as v4,
+// so walk its records first and reject one whose name or data runs past the end of the file.
+void CheckMatV4Structure(const std::string& path) {
+  {
+    std::ifstream in = OpenInputFile(path);
+    char header[128];
+    in.read(header, sizeof(header));
+    if (in.gcount() == 128 && ((header[126] == 'I' && header[127] == 'M') || (header[126] == 'M' && header[127] == 'I'))) {
+      return;  // v5 or v7.3: libmatio checks those itself
+    }
+  }
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);  // v4 files are small
+  const size_t size = bytes.size();
+  auto read_i32 = [&](size_t offset, bool big_endian) {
+    uint32_t v = 0;
+    for (int k = 0; k < 4; ++k) {
+      const uint32_t b = bytes[offset + (big_endian ? 3 - k : k)];
+      v |= b << (8 * k);
+    }
+    return static_cast<int32_t>(v);
+  };
+  // type = M*1000 + O*100 + P*10 + T: M byte order (0..4), O = 0, P precision, T matrix type.
+  auto valid_type = [](int32_t type) {
+    return type >= 0 && type < 5000 && (type / 100) % 10 == 0 && (type / 10) % 10 <= 5 && type % 10 <= 2;
+  };
+  constexpr int kPrecisionBytes[6] = {8, 4, 4, 2, 2, 1};
+  size_t offset = 0;
+  if (size < 20) THROW_DATA_ERROR(path) << "not a MAT file (" << size << " bytes, no v4 or v5 header)";
+  while (offset < size) {
+    if (size - offset < 20) THROW_DATA_ERROR(path) << "truncated MAT v4 record header at byte " << offset;
+    bool big_endian = false;
+    int32_t type = read_i32(offset, false);
+    if (!valid_type(type)) {
+      big_endian = true;
+      type = read_i32(offset, true);
+    }
+    if (!valid_type(type)) THROW_DATA_ERROR(path) << "not a MAT file (no v5 header, bad v4 record at byte " << offset << ")";
+    const int64_t rows = read_i32(offset + 4, big_endian);
+    const int64_t cols = read_i32(offset + 8, big_endian);
+    const int64_t imagf = read_i32(offset + 12, big_endian);
+    const int64_t name_length = read_i32(offset + 16, big_endian);
+    offset += 20;
+    if (rows < 0 || cols < 0 || (imagf != 0 && imagf != 1) || name_length < 1 ||
+        static_cast<uint64_t>(name_length) > size - offset) {
+      THROW_DATA_ERROR(path) << "corrupt MAT v4 record header at byte " << offset - 20;
+    }
+    offset += static_cast<size_t>(name_length);
+    const uint64_t data_bytes = static_cast<uint64_t>(rows) * static_cast<uint64_t>(cols) *
+                                static_cast<uint64_t>(kPrecisionBytes[(type / 10) % 10]) * (imagf + 1);
+    if (data_bytes > size - offset) {
+      THROW_DATA_ERROR(path) << "MAT v4 variable at byte " << offset << " needs " << data_bytes
+                             << " bytes, the file has " << size - offset << " left";
+    }
+    offset += static_cast<size_t>(data_bytes);
+  }
+}
+
 }  // namespace
 
 size_t MatArray::numel() const {
@@ -186,6 +245,7 @@ size_t MatArray::numel() const {
 std::vector<MatArray> ReadMatArrays(const std::string& path, const std::vector<std::string>& names) {
   InitMatioLogging();
   if (!FileExists(path)) THROW_DATA_ERROR(path) << "file does not exist";
+  CheckMatV4Structure(path);
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) {
     THROW_DATA_ERROR(path) << "cannot open as a MAT file (not MAT v4/v5, or a v7.3/HDF5 file that "

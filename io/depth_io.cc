@@ -23,6 +23,8 @@ constexpr uint64_t kMaxUnsizedValues = uint64_t(1) << 30;
 
 // Bytes left between the current position and the end, or -1 if the stream cannot seek.
 int64_t RemainingBytes(std::istream& in) {
+  // A header read that hit the end set eof (and fail, so tellg() would say "unknown"): nothing is left.
+  if (in.eof()) return 0;
   const std::streampos here = in.tellg();
   if (here < 0) return -1;
   in.seekg(0, std::ios::end);
@@ -100,7 +102,8 @@ int64_t ParseHeaderInt(const std::string& token, const std::string& source, cons
   char* end = nullptr;
   errno = 0;
   const long long value = std::strtoll(token.c_str(), &end, 10);
-  if (end == token.c_str() || *end != '\0' || errno == ERANGE) {
+  // A token may hold a NUL byte: "655\0junk" must not parse as 655.
+  if (end == token.c_str() || end != token.c_str() + token.size() || errno == ERANGE) {
     THROW_DATA_ERROR(source) << "bad PFM header: " << what << " '" << token << "' is not an integer";
   }
   return value;
@@ -128,7 +131,8 @@ cv::Mat ReadPfm(std::istream& in, const std::string& source) {
   const std::string scale_token = ReadHeaderToken(in, source, "scale");
   char* end = nullptr;
   const double scale = std::strtod(scale_token.c_str(), &end);
-  if (end == scale_token.c_str() || *end != '\0' || !std::isfinite(scale) || scale == 0) {
+  if (end == scale_token.c_str() || end != scale_token.c_str() + scale_token.size() || !std::isfinite(scale) ||
+      scale == 0) {
     THROW_DATA_ERROR(source) << "bad PFM header: scale/endianness '" << scale_token
                              << "' must be a finite non-zero number";
   }

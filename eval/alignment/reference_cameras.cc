@@ -161,7 +161,9 @@ std::vector<ReferenceCamera> ReadMiddleburyPar(std::istream& in, const std::stri
   const int count = std::stoi(count_token);
   if (count <= 0) THROW_DATA_ERROR(source) << "the number of images is " << count;
   std::vector<ReferenceCamera> cameras;
-  cameras.reserve(count);
+  // The count comes from the file: reserve only what a plausible file holds (each record is at least
+  // 22 tokens); a wrong count then fails on the first missing record instead of allocating gigabytes.
+  cameras.reserve(std::min(count, 4096));
   for (int i = 0; i < count; ++i) {
     ReferenceCamera camera;
     if (!(in >> camera.name)) {

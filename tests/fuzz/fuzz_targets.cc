@@ -179,7 +179,7 @@ void PlyMesh(const uint8_t* data, size_t size) {
 
 void FloatMapRoundTrip(const cv::Mat& map, void (*write)(std::ostream&, const cv::Mat&),
                        cv::Mat (*read)(std::istream&, const std::string&)) {
-  FUZZ_CHECK(map.type() == CV_32FC1 || map.type() == CV_32FC3);
+  FUZZ_CHECK(map.depth() == CV_32F);
   FUZZ_CHECK(map.rows > 0 && map.cols > 0);
   std::ostringstream out;
   write(out, map);
@@ -191,6 +191,7 @@ void FloatMapRoundTrip(const cv::Mat& map, void (*write)(std::ostream&, const cv
 void Pfm(const uint8_t* data, size_t size) {
   std::istringstream in(AsString(data, size));
   const cv::Mat map = io::ReadPfm(in, kSource);
+  FUZZ_CHECK(map.channels() == 1 || map.channels() == 3);
   FloatMapRoundTrip(map, &io::WritePfm, &io::ReadPfm);
 }
 
