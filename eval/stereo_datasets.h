@@ -29,7 +29,8 @@
 //   ETH3D two-view <root>/<scene>/{im0,im1}.png + disp0GT.pfm (or disp0.pfm), or the benchmark's
 //                split layout <root>/two_view_training/<scene>/{im0,im1}.png with the GT in
 //                <root>/two_view_training_gt/<scene>/disp0GT.pfm. PFM, inf = unknown;
-//                mask0nocc.png next to the GT (255 = non-occluded) when present.
+//                mask0nocc.png next to the GT (255 = non-occluded) when present. (MiddEval3 scene
+//                folders use the same files, so they also read as ETH3D; only the protocol differs.)
 #pragma once
 
 #include <iosfwd>

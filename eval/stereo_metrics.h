@@ -18,7 +18,8 @@
 //   per-image mean ("mean"): each image's metric, then the mean over images. evaluate_stereo.py
 //       uses it for EPE everywhere, and for ETH3D bad-1 and Middlebury bad-2.
 //   pooled: counts summed over all pixels of all images, then divided. evaluate_stereo.py uses it
-//       for the Scene Flow and KITTI "D1" (>3 px); the KITTI devkit pools its outlier counts too.
+//       for the Scene Flow and KITTI "D1" (>3 px). (The official KITTI figure is also a ratio of
+//       summed outlier and pixel counts, to our understanding of the devkit; not checked against it here.)
 // Which table column uses which is written in AuthorsProtocol() and in the report header.
 #pragma once
 
