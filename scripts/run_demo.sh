@@ -17,14 +17,29 @@ if [ ! -f "$OUT/scene/README.txt" ]; then
 fi
 
 WEIGHTS_ARGS=()
-if [ -n "${WEIGHTS:-}" ]; then WEIGHTS_ARGS=(--weights "$WEIGHTS"); fi
+if [ -n "${WEIGHTS:-}" ]; then
+  WEIGHTS_ARGS=(--weights "$WEIGHTS")
+elif [ ! -f data/models/igev_mvs.ckpt ]; then
+  # No trained default model is shipped yet (the training issue delivers it). Run the whole path
+  # with the fixture's seeded random weights so every stage is exercised, and say so loudly.
+  FIXTURE=${IGEV_SHARED_DIR:-../shared}/fixtures/igev_mvs/weights.ckpt
+  if [ -f "$FIXTURE" ]; then
+    echo "run_demo: WARNING: no shipped default model (data/models/igev_mvs.ckpt) yet; using the fixture's"
+    echo "run_demo: RANDOM weights $FIXTURE: every stage runs, but the depth maps are meaningless."
+    WEIGHTS_ARGS=(--weights "$FIXTURE")
+  else
+    echo "run_demo: no default model in data/models and no WEIGHTS=<checkpoint> given" >&2
+    exit 1
+  fi
+fi
 "$BIN/igev_mvs" run --images "$OUT/scene/images" --workspace "$OUT/workspace" \
   --max-image-size "${MAX_IMAGE_SIZE:-640}" --iters "${ITERS:-16}" "${WEIGHTS_ARGS[@]}"
 
 # Accuracy against the ground truth: the fused cloud is in COLMAP's frame, so align it first
 # (Sim(3) from the camera centres, igev_align), then compare with the true surface samples.
 "$BIN/igev_align" --model "$OUT/workspace/sparse" --reference "$OUT/scene/cams" --reference-format mvsnet \
-  --apply-to "$OUT/workspace/fused.ply" --out "$OUT/aligned" --no-model-output
+  --apply-to "$OUT/workspace/fused.ply" --out "$OUT/aligned" --no-model-output \
+  || echo "run_demo: WARNING: alignment to the ground-truth cameras failed (see above)"
 
 echo
 echo "run_demo: done. Outputs:"
