@@ -1,5 +1,9 @@
 #include "mvs/igev_mvs.h"
 
+#include <time.h>
+
+#include <chrono>
+
 #include "io/base/check.h"
 #include "stereo/core/sampling.h"
 
@@ -101,6 +105,29 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   const auto fmt2d = options_.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
   const auto fmt3d = options_.channels_last ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous;
   auto cl = [&](const torch::Tensor& x) { return x.contiguous(x.dim() == 5 ? fmt3d : fmt2d); };
+  using Clock = std::chrono::steady_clock;
+  auto cpu_now = []() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  };
+  const Clock::time_point start = Clock::now();
+  const double cpu_start = cpu_now();
+  Clock::time_point stage_start = start;
+  double cpu_stage_start = cpu_start;
+  double cpu_lap = 0;
+  // Wall seconds since the previous call (or the start of forward); the CPU seconds go to cpu_lap.
+  auto lap = [&]() {
+    const Clock::time_point now = Clock::now();
+    const double s = std::chrono::duration<double>(now - stage_start).count();
+    const double c = cpu_now();
+    cpu_lap = c - cpu_stage_start;
+    cpu_stage_start = c;
+    stage_start = now;
+    return s;
+  };
+  timings_ = IGEVMVSTimings();
+  cpu_timings_ = IGEVMVSTimings();
   auto record = [&](const std::string& name, const torch::Tensor& x) {
     if (trace != nullptr) (*trace)[name] = x.detach().contiguous().clone();
   };
@@ -155,6 +182,10 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   xspx = spx->forward(xspx);
   record("hook.spx#0.out", xspx);
   const torch::Tensor spx_pred = torch::softmax(xspx, 1);
+  if (timing_) {
+    timings_.features = lap();
+    cpu_timings_.features = cpu_lap;
+  }
 
   // ---- Cost volume: view-weighted average of per-view correlations (fp32 in the Python code too).
   const int64_t h = match_left.size(2), w = match_left.size(3);
@@ -191,6 +222,10 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   const torch::Tensor init_corr_volume = correlation_sum / view_weight_sum;  // (B,1,D,h,w)
   correlation_sum = view_weight_sum = torch::Tensor();
   record("hook.corr_stem#0.in0", init_corr_volume);
+  if (timing_) {
+    timings_.cost_volume = lap();
+    cpu_timings_.cost_volume = cpu_lap;
+  }
 
   // ---- Regularisation: the geometry encoding volume.
   torch::Tensor corr = corr_stem->forward(cl(init_corr_volume));
@@ -216,6 +251,10 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   const torch::Tensor disp_init = torch::sum(index * probability, 1, true);  // (B,1,h,w) in 0..D−1
 
   const CorrBlock1DCostVolume corr_fn(init_corr_volume, regularized, /*radius=*/4);
+  if (timing_) {
+    timings_.regularisation = lap();
+    cpu_timings_.regularisation = cpu_lap;
+  }
 
   // ---- GRU iterations.
   IGEVMVSOutput out;
@@ -238,9 +277,22 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
              update_block->encoder->forward(cl(disp), lookup));  // recomputed: the encoder output is internal
     }
     disp = disp + up.delta_disp;
-    if (!keep_all && itr < options_.iterations - 1) continue;
-    torch::Tensor disp_up = UpsampleDisp(disp, up.mask_feat_4, stem_2x) * scale;
-    out.indices.push_back(disp_up.narrow(2, 0, height).narrow(3, 0, width));
+    const bool last = itr == options_.iterations - 1;
+    if (keep_all || last) {
+      if (timing_ && last) {
+        timings_.iterations.push_back(lap());
+        cpu_timings_.iterations.push_back(cpu_lap);
+      }
+      torch::Tensor disp_up = UpsampleDisp(disp, up.mask_feat_4, stem_2x) * scale;
+      out.indices.push_back(disp_up.narrow(2, 0, height).narrow(3, 0, width));
+      if (timing_ && !last) {
+        timings_.iterations.push_back(lap());
+        cpu_timings_.iterations.push_back(cpu_lap);
+      }
+    } else if (timing_) {
+      timings_.iterations.push_back(lap());
+      cpu_timings_.iterations.push_back(cpu_lap);
+    }
   }
   out.index = out.indices.back();
   out.index_quarter = disp;
@@ -259,6 +311,12 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
                          .narrow(2, 0, height)
                          .narrow(3, 0, width)
                          .clamp(0.0, 1.0);
+  }
+  if (timing_) {
+    timings_.upsampling = lap();
+    cpu_timings_.upsampling = cpu_lap;
+    timings_.total = std::chrono::duration<double>(Clock::now() - start).count();
+    cpu_timings_.total = cpu_now() - cpu_start;
   }
   return out;
 }

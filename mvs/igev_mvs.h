@@ -88,6 +88,18 @@ struct IGEVMVSOutput {
   torch::Tensor index_quarter;
 };
 
+// Seconds spent in the stages of the last forward() (filled when set_timing(true); no device
+// synchronisation is done, so these are CPU-side figures). timings() gives wall-clock time,
+// cpu_timings() the process CPU time (all threads), which stays meaningful on a loaded machine.
+struct IGEVMVSTimings {
+  double features = 0;        // backbone, stems, matching descriptors, spx weights of the initial estimate
+  double cost_volume = 0;     // per-view warping/correlation, view weights, weighted average
+  double regularisation = 0;  // corr_stem, attention, hourglass, hidden states, initial estimate, lookup pyramids
+  std::vector<double> iterations;  // per GRU iteration: volume lookup + update block (+ its upsampling if kept)
+  double upsampling = 0;      // the final convex upsampling(s), initial-estimate upsampling, depth, confidence
+  double total = 0;
+};
+
 // Named intermediates for parity tests, keyed like the fixtures' forward hooks
 // ("hook.<module>#<call>.out", ".in0", ".outJ", ".outJ.K").
 using IGEVMVSTrace = std::map<std::string, torch::Tensor>;
@@ -105,6 +117,10 @@ class IGEVMVSImpl : public torch::nn::Module {
                         const torch::Tensor& depth_max, bool test_mode = true, IGEVMVSTrace* trace = nullptr);
 
   const IGEVMVSOptions& options() const { return options_; }
+  // Per-stage timing of forward() (off by default; adds no synchronisation on CPU).
+  void set_timing(bool enabled) { timing_ = enabled; }
+  const IGEVMVSTimings& timings() const { return timings_; }
+  const IGEVMVSTimings& cpu_timings() const { return cpu_timings_; }
   // Changes the number of GRU iterations (e.g. 22 for training, 32 for evaluation).
   void set_iterations(int iterations);
 
@@ -128,6 +144,9 @@ class IGEVMVSImpl : public torch::nn::Module {
  private:
   torch::Tensor UpsampleDisp(const torch::Tensor& disp, const torch::Tensor& mask_feat_4, const torch::Tensor& stem_2x);
   IGEVMVSOptions options_;
+  bool timing_ = false;
+  IGEVMVSTimings timings_;
+  IGEVMVSTimings cpu_timings_;
 };
 TORCH_MODULE(IGEVMVS);
 

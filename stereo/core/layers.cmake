@@ -12,6 +12,7 @@ igev_add_library(NAME igev_core
     update.h update.cc
     extractor.h extractor.cc
     runtime.h runtime.cc
+    cpu_allocator.h cpu_allocator.cc
     module_util.h module_util.cc
   PUBLIC_LINK_LIBS igev_base ${TORCH_LIBRARIES} ${IGEV_CORE_STATE_DICT_LIB})
 

@@ -2,6 +2,7 @@
 #include <torch/torch.h>
 
 #include "io/base/check.h"
+#include "stereo/core/cpu_allocator.h"
 #include "stereo/core/extractor.h"
 #include "stereo/core/module_util.h"
 #include "stereo/core/runtime.h"
@@ -218,6 +219,34 @@ TEST(Runtime, ThreadsAndDevices) {
   if (!CudaAvailable()) {
     EXPECT_THROW(CheckDeviceName("cuda"), igev::Error);
   }
+}
+
+}  // namespace
+}  // namespace igev::core
+
+namespace igev::core {
+namespace {
+
+TEST(CpuAllocator, ReusesLargeBlocksAndKeepsData) {
+  EnableCachingCpuAllocator();
+  const CachingCpuAllocatorStats before = GetCachingCpuAllocatorStats();
+  {
+    torch::Tensor a = torch::full({4, 1024, 1024}, 3.f);  // 16 MiB
+    EXPECT_FLOAT_EQ(a.sum().item<float>(), 3.f * 4 * 1024 * 1024);
+  }
+  const CachingCpuAllocatorStats mid = GetCachingCpuAllocatorStats();
+  EXPECT_GE(mid.cached_bytes, 16 << 20);
+  torch::Tensor b = torch::ones({4, 1024, 1024});  // same size: served from the cache
+  const CachingCpuAllocatorStats after = GetCachingCpuAllocatorStats();
+  EXPECT_EQ(after.hits, mid.hits + 1);
+  EXPECT_FLOAT_EQ(b.sum().item<float>(), 4.f * 1024 * 1024);
+  EXPECT_GT(mid.misses, before.misses);
+  // Small tensors and views work as before.
+  torch::Tensor small = torch::arange(10, torch::kFloat32);
+  EXPECT_FLOAT_EQ(small.narrow(0, 2, 3).sum().item<float>(), 9.f);
+  b = torch::Tensor();
+  ReleaseCachedCpuMemory();
+  EXPECT_EQ(GetCachingCpuAllocatorStats().cached_bytes, 0);
 }
 
 }  // namespace
