@@ -1,7 +1,9 @@
 #include "eval/mat_reader.h"
 
+#include <dlfcn.h>
 #include <matio.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
@@ -175,29 +177,17 @@ std::string DimsString(const std::vector<size_t>& dims) {
   return s;
 }
 
+uint32_t LoadU32(const uint8_t* p, bool big_endian) {
+  uint32_t v = 0;
+  for (int k = 0; k < 4; ++k) v |= static_cast<uint32_t>(p[big_endian ? 3 - k : k]) << (8 * k);
+  return v;
+}
+
 // libmatio's v4 reader trusts the sizes in each record header (a 28-byte file with a bogus name
-// length made it allocate and clear 1.6 GB). v5 / v7.3 files start with a 128-byte header whose last
-// two bytes are the endian indicator "IM" or "MI"; anything else is what libmatio would try as v4,
-// so walk its records first and reject one whose name or data runs past the end of the file.
-void CheckMatV4Structure(const std::string& path) {
-  {
-    std::ifstream in = OpenInputFile(path);
-    char header[128];
-    in.read(header, sizeof(header));
-    if (in.gcount() == 128 && ((header[126] == 'I' && header[127] == 'M') || (header[126] == 'M' && header[127] == 'I'))) {
-      return;  // v5 or v7.3: libmatio checks those itself
-    }
-  }
-  const std::vector<uint8_t> bytes = ReadFileBytes(path);  // v4 files are small
+// length made it allocate and clear 1.6 GB): walk the records first and reject one whose name or
+// data runs past the end of the file.
+void CheckMatV4Structure(const std::vector<uint8_t>& bytes, const std::string& path) {
   const size_t size = bytes.size();
-  auto read_i32 = [&](size_t offset, bool big_endian) {
-    uint32_t v = 0;
-    for (int k = 0; k < 4; ++k) {
-      const uint32_t b = bytes[offset + (big_endian ? 3 - k : k)];
-      v |= b << (8 * k);
-    }
-    return static_cast<int32_t>(v);
-  };
   // type = M*1000 + O*100 + P*10 + T: M byte order (0..4), O = 0, P precision, T matrix type.
   auto valid_type = [](int32_t type) {
     return type >= 0 && type < 5000 && (type / 100) % 10 == 0 && (type / 10) % 10 <= 5 && type % 10 <= 2;
@@ -208,16 +198,16 @@ void CheckMatV4Structure(const std::string& path) {
   while (offset < size) {
     if (size - offset < 20) THROW_DATA_ERROR(path) << "truncated MAT v4 record header at byte " << offset;
     bool big_endian = false;
-    int32_t type = read_i32(offset, false);
+    int32_t type = static_cast<int32_t>(LoadU32(&bytes[offset], false));
     if (!valid_type(type)) {
       big_endian = true;
-      type = read_i32(offset, true);
+      type = static_cast<int32_t>(LoadU32(&bytes[offset], true));
     }
     if (!valid_type(type)) THROW_DATA_ERROR(path) << "not a MAT file (no v5 header, bad v4 record at byte " << offset << ")";
-    const int64_t rows = read_i32(offset + 4, big_endian);
-    const int64_t cols = read_i32(offset + 8, big_endian);
-    const int64_t imagf = read_i32(offset + 12, big_endian);
-    const int64_t name_length = read_i32(offset + 16, big_endian);
+    const int64_t rows = static_cast<int32_t>(LoadU32(&bytes[offset + 4], big_endian));
+    const int64_t cols = static_cast<int32_t>(LoadU32(&bytes[offset + 8], big_endian));
+    const int64_t imagf = static_cast<int32_t>(LoadU32(&bytes[offset + 12], big_endian));
+    const int64_t name_length = static_cast<int32_t>(LoadU32(&bytes[offset + 16], big_endian));
     offset += 20;
     if (rows < 0 || cols < 0 || (imagf != 0 && imagf != 1) || name_length < 1 ||
         static_cast<uint64_t>(name_length) > size - offset) {
@@ -234,6 +224,146 @@ void CheckMatV4Structure(const std::string& path) {
   }
 }
 
+// The first `max_out` bytes of a zlib stream. zlib is resolved at run time from the copy libmatio
+// already loaded (igev_eval does not link zlib itself); returns an empty buffer if it is missing.
+std::vector<uint8_t> InflatePrefix(const uint8_t* data, size_t size, size_t max_out) {
+  using InitFn = decltype(&::inflateInit_);
+  using InflateFn = decltype(&::inflate);
+  using EndFn = decltype(&::inflateEnd);
+  static const auto init = reinterpret_cast<InitFn>(dlsym(RTLD_DEFAULT, "inflateInit_"));
+  static const auto inflate_fn = reinterpret_cast<InflateFn>(dlsym(RTLD_DEFAULT, "inflate"));
+  static const auto end = reinterpret_cast<EndFn>(dlsym(RTLD_DEFAULT, "inflateEnd"));
+  std::vector<uint8_t> out;
+  if (init == nullptr || inflate_fn == nullptr || end == nullptr) return out;
+  z_stream stream{};
+  if (init(&stream, ZLIB_VERSION, static_cast<int>(sizeof(z_stream))) != Z_OK) return out;
+  out.resize(max_out);
+  stream.next_in = const_cast<Bytef*>(data);
+  stream.avail_in = static_cast<uInt>(std::min<size_t>(size, std::numeric_limits<uInt>::max()));
+  stream.next_out = out.data();
+  stream.avail_out = static_cast<uInt>(max_out);
+  inflate_fn(&stream, Z_SYNC_FLUSH);
+  out.resize(max_out - stream.avail_out);
+  end(&stream);
+  return out;
+}
+
+// One v5 data element tag: type and byte count, in the normal (8-byte) or small (4-byte) format.
+struct MatTag {
+  uint32_t type = 0;
+  uint64_t nbytes = 0;
+  size_t header = 8;  // bytes before the data
+  size_t padded = 0;  // header + data, padded to 8 bytes
+};
+
+bool ReadMatTag(const uint8_t* p, size_t avail, bool big_endian, MatTag* tag) {
+  if (avail < 8) return false;
+  const uint32_t first = LoadU32(p, big_endian);
+  if ((first >> 16) != 0) {  // small data element: bytes in the upper half, data in the next 4 bytes
+    tag->type = first & 0xffff;
+    tag->nbytes = first >> 16;
+    tag->header = 4;
+    tag->padded = 8;
+    return tag->nbytes <= 4;
+  }
+  tag->type = first;
+  tag->nbytes = LoadU32(p + 4, big_endian);
+  tag->header = 8;
+  tag->padded = 8 + ((tag->nbytes + 7) / 8) * 8;
+  return true;
+}
+
+// Checks the header of one miMATRIX element (`m` holds at least its first bytes, `declared` its
+// size) so that libmatio's allocations from the rank, the name length and the element count are
+// bounded by the data actually present.
+void CheckMatV5Matrix(const uint8_t* m, size_t avail, uint64_t declared, bool big_endian, const std::string& path,
+                      size_t offset) {
+  auto fail = [&](const char* what) { THROW_DATA_ERROR(path) << "corrupt MAT variable at byte " << offset << ": " << what; };
+  const size_t limit = static_cast<size_t>(std::min<uint64_t>(avail, declared));
+  size_t pos = 0;
+  MatTag flags, dims, name, real;
+  if (!ReadMatTag(m, limit, big_endian, &flags) || flags.type != 6 || flags.nbytes != 8 || limit < 16) {
+    fail("bad array flags");
+  }
+  const uint32_t flag_word = LoadU32(m + flags.header, big_endian);
+  const uint32_t array_class = flag_word & 0xff;
+  pos += flags.padded;
+  if (array_class == 1 || array_class == 2 || array_class == 3 || array_class == 5 || array_class > 15) {
+    THROW_DATA_ERROR(path) << "variable at byte " << offset << " has MATLAB class " << array_class
+                           << " (cell, struct, object, sparse, ...): only numeric, logical and char arrays are read";
+  }
+  if (!ReadMatTag(m + pos, limit - pos, big_endian, &dims) || dims.type != 5 || dims.nbytes % 4 != 0 ||
+      dims.nbytes < 8 || dims.nbytes > 4 * 32 || dims.padded > limit - pos) {
+    fail("bad dimensions");
+  }
+  uint64_t numel = 1;
+  for (uint64_t k = 0; k < dims.nbytes / 4; ++k) {
+    const int32_t d = static_cast<int32_t>(LoadU32(m + pos + dims.header + 4 * k, big_endian));
+    if (d < 0) fail("negative dimension");
+    numel = std::min<uint64_t>(numel * static_cast<uint64_t>(d), uint64_t{1} << 62);
+  }
+  pos += dims.padded;
+  if (!ReadMatTag(m + pos, limit - pos, big_endian, &name) || name.type != 1 || name.padded > declared - pos) {
+    fail("bad name");
+  }
+  pos += name.padded;
+  if (pos > limit) fail("name too long");
+  if (numel == 0) return;
+  // Storage type sizes of miINT8 .. miUINT64 (1..14); matio converts to the class type on read.
+  constexpr int kStorageBytes[15] = {0, 1, 1, 2, 2, 4, 4, 4, 0, 8, 0, 0, 8, 8, 0};
+  if (!ReadMatTag(m + pos, limit - pos, big_endian, &real)) fail("missing data");
+  const int storage = real.type < 15 ? kStorageBytes[real.type] : (real.type == 16 ? 1 : 0);  // 16: miUTF8
+  if (storage == 0) fail("bad data type");
+  if (declared - pos < real.header || real.nbytes > declared - pos - real.header ||
+      numel > real.nbytes / static_cast<uint64_t>(storage)) {
+    THROW_DATA_ERROR(path) << "corrupt MAT variable at byte " << offset << ": its dimensions need " << numel
+                           << " elements, its data holds " << real.nbytes << " bytes";
+  }
+}
+
+// Walks the top-level elements of a MAT file before libmatio sees it. libmatio (1.5) trusts the
+// sizes it reads: a 181-byte v5 file whose compressed dimensions tag claimed 1.7 GB made it calloc
+// that much. v7.3 (HDF5) files are left to libhdf5.
+void CheckMatStructure(const std::string& path) {
+  const std::vector<uint8_t> bytes = ReadFileBytes(path);
+  const size_t size = bytes.size();
+  const bool v5_le = size >= 128 && bytes[126] == 'I' && bytes[127] == 'M';
+  const bool v5_be = size >= 128 && bytes[126] == 'M' && bytes[127] == 'I';
+  if (!v5_le && !v5_be) {
+    CheckMatV4Structure(bytes, path);
+    return;
+  }
+  const bool big_endian = v5_be;
+  const uint32_t version = big_endian ? (bytes[124] << 8 | bytes[125]) : (bytes[125] << 8 | bytes[124]);
+  if (version == 0x0200) return;  // v7.3: HDF5
+  size_t offset = 128;
+  while (offset < size) {
+    MatTag tag;
+    if (!ReadMatTag(&bytes[offset], size - offset, big_endian, &tag) || tag.nbytes > size - offset - tag.header) {
+      THROW_DATA_ERROR(path) << "truncated or corrupt MAT element at byte " << offset;
+    }
+    const uint8_t* data = &bytes[offset + tag.header];
+    if (tag.type == 14) {  // miMATRIX
+      CheckMatV5Matrix(data, static_cast<size_t>(tag.nbytes), tag.nbytes, big_endian, path, offset);
+    } else if (tag.type == 15) {  // miCOMPRESSED: a zlib stream holding one miMATRIX element
+      const std::vector<uint8_t> head = InflatePrefix(data, static_cast<size_t>(tag.nbytes), 4096);
+      MatTag inner;
+      if (head.size() >= 8 && ReadMatTag(head.data(), head.size(), big_endian, &inner) && inner.type == 14) {
+        // Deflate expands at most ~1032:1, so a larger claim cannot be backed by the stream.
+        if (inner.nbytes > 1032 * tag.nbytes + 1024) {
+          THROW_DATA_ERROR(path) << "corrupt compressed MAT variable at byte " << offset << ": claims "
+                                 << inner.nbytes << " bytes from " << tag.nbytes << " compressed";
+        }
+        CheckMatV5Matrix(head.data() + 8, head.size() - 8, inner.nbytes, big_endian, path, offset);
+      }
+      // Otherwise not a matrix (or not inflatable): libmatio skips or rejects it on its own.
+    }
+    // Compressed elements are not padded; the others are, to 8 bytes.
+    offset += tag.type == 15 ? tag.header + static_cast<size_t>(tag.nbytes)
+                             : std::min<size_t>(tag.padded, size - offset);
+  }
+}
+
 }  // namespace
 
 size_t MatArray::numel() const {
@@ -245,7 +375,7 @@ size_t MatArray::numel() const {
 std::vector<MatArray> ReadMatArrays(const std::string& path, const std::vector<std::string>& names) {
   InitMatioLogging();
   if (!FileExists(path)) THROW_DATA_ERROR(path) << "file does not exist";
-  CheckMatV4Structure(path);
+  CheckMatStructure(path);
   MatPtr mat(Mat_Open(path.c_str(), MAT_ACC_RDONLY));
   if (!mat) {
     THROW_DATA_ERROR(path) << "cannot open as a MAT file (not MAT v4/v5, or a v7.3/HDF5 file that "

@@ -301,7 +301,7 @@ void CheckpointPickle(const uint8_t* data, size_t size) {
   ckpt::internal::Unpickler unpickler(kSource, "data.pkl",
                                       [](const std::string& key, ckpt::ScalarType dtype, int64_t numel) {
                                         const size_t element = ckpt::ElementSize(dtype);
-                                        if (numel < 0 || static_cast<uint64_t>(numel) > (uint64_t{1} << 20) / element) {
+                                        if (numel < 0 || static_cast<uint64_t>(numel) > (uint64_t{1} << 22) / element) {
                                           THROW_DATA_ERROR(kSource) << "storage " << key << " too large for the fuzzer";
                                         }
                                         return std::make_shared<const std::vector<uint8_t>>(
