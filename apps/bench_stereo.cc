@@ -7,10 +7,15 @@
 // mode, float32) and of each stage (features, cost volume, aggregation, context, geometry
 // volume, lookups, update block, upsampling; per-iteration figures are the stage total / iters),
 // and the peak resident memory of the process during the runs (VmHWM after resetting it through
-// /proc/self/clear_refs). --reference runs the code paths that follow the Python ops one to one
-// (no channels-last, unfused GRU, tensor-op volumes) to show what the speed-ups buy.
+// /proc/self/clear_refs). The process CPU time of each run is reported too: on a shared machine
+// the wall time depends on the load, while CPU time / threads estimates the time the run would
+// take with the cores to itself. --reference runs the code paths that follow the Python ops one
+// to one (no channels-last, unfused GRU, tensor-op volumes) to show what the speed-ups buy.
+// --profile FILE records one extra run of the first configuration with the LibTorch profiler
+// (chrome://tracing JSON, one event per ATen op).
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -24,6 +29,7 @@
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
+#include "stereo/core/cpu_allocator.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
 #include "stereo/igev_stereo.h"
@@ -91,8 +97,8 @@ int main(int argc, char** argv) {
   std::string sizes_text = "960x544,1248x384";
   std::string iters_text = "32,16";
   int repeats = 3, warmup = 1, threads = 0;
-  std::string weights, json_path;
-  bool reference = false;
+  std::string weights, json_path, profile_path;
+  bool reference = false, channels_last_3d = false, system_allocator = false;
   app.add_option("--sizes", sizes_text, "Comma-separated WxH input sizes");
   app.add_option("--iters", iters_text, "Comma-separated GRU iteration counts");
   app.add_option("--repeats", repeats, "Timed runs per configuration (median reported)")->check(CLI::Range(1, 100));
@@ -100,12 +106,17 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "CPU threads (0: all cores)");
   app.add_option("--weights", weights, "Checkpoint to load (default: seeded random weights; speed is the same)");
   app.add_flag("--reference", reference, "Python-like paths: no channels-last, unfused GRU, tensor-op volumes");
+  app.add_flag("--channels-last-3d", channels_last_3d, "Keep the 3-D volumes in channels-last-3d format");
+  app.add_flag("--system-allocator", system_allocator,
+               "LibTorch's default CPU allocator instead of the core's caching one (stereo/core/cpu_allocator.h)");
   app.add_option("--json", json_path, "Also write the results as JSON here");
+  app.add_option("--profile", profile_path, "Write a LibTorch profiler trace of one run of the first configuration");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto sizes = ParseSizes(sizes_text);
     const std::vector<int> iters_list = ParseInts(iters_text);
     const int num_threads = core::SetNumThreads(threads);
+    if (!system_allocator) core::EnableCachingCpuAllocator();
     torch::manual_seed(0);
     stereo::IGEVStereoOptions options;
     if (reference) {
@@ -113,17 +124,19 @@ int main(int argc, char** argv) {
       options.fused_gru = false;
       options.volume_mode = stereo::VolumeMode::kReference;
     }
+    options.channels_last_3d = channels_last_3d;
     stereo::IGEVStereo net(options);
     if (!weights.empty()) core::LoadStateDictStrict(*net, core::LoadCheckpoint(weights, "module."), weights);
     net->eval();
     net->set_timing(true);
     torch::InferenceMode inference;
     LOG_INFO << "bench_stereo: " << num_threads << " threads, " << (reference ? "reference" : "optimised")
-             << " paths, oneDNN " << (at::hasMKLDNN() ? "available" : "absent");
+             << " paths, oneDNN " << (at::hasMKLDNN() ? "available" : "absent") << ", "
+             << (system_allocator ? "system" : "caching") << " CPU allocator";
     nlohmann::json report = nlohmann::json::array();
     std::ostringstream table;
-    table << "| size (WxH) | iters | total s | features | cost vol | aggregation | context | geo vol | lookup/it | update/it "
-             "| upsample | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    table << "| size (WxH) | iters | total s | CPU s / threads | features | cost vol | aggregation | context | geo vol | "
+             "lookup/it | update/it | upsample | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& [w, h] : sizes) {
       const torch::Tensor left = torch::rand({1, 3, h, w}) * 255;
       const torch::Tensor right = torch::roll(left, {-8}, {3});
@@ -134,11 +147,19 @@ int main(int argc, char** argv) {
       for (int iters : iters_list) {
         net->set_iterations(iters);
         ResetPeakRss();
-        std::vector<double> total, features, cost, agg, context, geo, lookup, update, upsample;
+        if (!profile_path.empty()) {
+          torch::autograd::profiler::RecordProfile profile(profile_path);
+          net->forward(left, right);
+          LOG_INFO << "profiler trace of one " << w << "x" << h << " run with " << iters << " iterations -> " << profile_path;
+          profile_path.clear();
+          ResetPeakRss();
+        }
+        std::vector<double> total, cpu_total, features, cost, agg, context, geo, lookup, update, upsample;
         for (int r = 0; r < repeats; ++r) {
           net->forward(left, right);
           const stereo::IGEVStereoTimings& t = net->timings();
           total.push_back(t.total);
+          cpu_total.push_back(net->cpu_timings().total / num_threads);
           features.push_back(t.features);
           cost.push_back(t.cost_volume);
           agg.push_back(t.aggregation);
@@ -147,12 +168,18 @@ int main(int argc, char** argv) {
           lookup.push_back(t.lookup);
           update.push_back(t.update);
           upsample.push_back(t.upsample);
-          LOG_INFO << w << "x" << h << " iters " << iters << " run " << r + 1 << "/" << repeats << ": " << t.total << " s";
+          const stereo::IGEVStereoTimings& c = net->cpu_timings();
+          LOG_INFO << w << "x" << h << " iters " << iters << " run " << r + 1 << "/" << repeats << ": " << t.total
+                   << " s wall, CPU s (all threads): features " << c.features << ", cost volume " << c.cost_volume
+                   << ", aggregation " << c.aggregation << ", context " << c.context << ", geo volume " << c.geo_volume
+                   << ", lookup " << c.lookup << ", update " << c.update << ", upsample " << c.upsample << ", total "
+                   << c.total;
         }
         const double peak = ReadStatusMiB("VmHWM");
         char line[512];
-        std::snprintf(line, sizeof(line), "| %dx%d | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.4f | %.3f | %.2f | %.0f |\n",
-                      w, h, iters, Median(total), Median(features), Median(cost), Median(agg), Median(context),
+        std::snprintf(line, sizeof(line),
+                      "| %dx%d | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.4f | %.3f | %.2f | %.0f |\n", w, h,
+                      iters, Median(total), Median(cpu_total), Median(features), Median(cost), Median(agg), Median(context),
                       Median(geo), Median(lookup) / iters, Median(update) / iters, Median(upsample), peak);
         table << line;
         report.push_back({{"width", w},
@@ -163,6 +190,7 @@ int main(int argc, char** argv) {
                           {"reference_paths", reference},
                           {"total_s", Median(total)},
                           {"total_runs_s", total},
+                          {"cpu_per_thread_s", Median(cpu_total)},
                           {"features_s", Median(features)},
                           {"cost_volume_s", Median(cost)},
                           {"aggregation_s", Median(agg)},

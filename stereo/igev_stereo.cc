@@ -2,14 +2,17 @@
 
 #include <torch/cuda.h>
 
+#include <ctime>
 #include <unordered_set>
 
 #include "io/base/check.h"
 #include "io/base/progress.h"
 #include "stereo/core/sampling.h"
+#include "stereo/fast_ops.h"
 
 namespace igev::stereo {
 namespace nn = torch::nn;
+namespace F = torch::nn::functional;
 
 void IGEVStereoOptions::Check() const {
   THROW_CHECK_GE(iterations, 1) << "IGEVStereoOptions.iterations";
@@ -39,19 +42,33 @@ nn::Sequential UpsampleHead() {
   return nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1)));
 }
 
-// Wall-clock time of a stage, added to *slot when enabled (CUDA work is synchronised first).
+double ProcessCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Wall-clock and process CPU time of a stage, added to the member `slot` of both timing structs
+// when enabled (CUDA work is synchronised first).
 class StageTimer {
  public:
-  StageTimer(bool enabled, const torch::Device& device) : enabled_(enabled), cuda_(device.is_cuda()) {}
-  void Lap(double* slot) {
+  StageTimer(bool enabled, const torch::Device& device, IGEVStereoTimings* wall, IGEVStereoTimings* cpu)
+      : enabled_(enabled), cuda_(device.is_cuda()), wall_(wall), cpu_(cpu), cpu_start_(ProcessCpuSeconds()) {}
+  void Lap(double IGEVStereoTimings::*slot) {
     if (!enabled_) return;
     if (cuda_) torch::cuda::synchronize();
-    *slot += timer_.ElapsedSeconds();
+    wall_->*slot += timer_.ElapsedSeconds();
+    const double now = ProcessCpuSeconds();
+    cpu_->*slot += now - cpu_start_;
+    cpu_start_ = now;
     timer_.Restart();
   }
 
  private:
   bool enabled_, cuda_;
+  IGEVStereoTimings* wall_;
+  IGEVStereoTimings* cpu_;
+  double cpu_start_;
   Timer timer_;
 };
 
@@ -100,6 +117,41 @@ torch::Tensor IGEVStereoImpl::UpsampleDisp(const torch::Tensor& disp, const torc
   return core::ContextUpsample(disp * 4., spx_pred).unsqueeze(1);
 }
 
+std::vector<torch::Tensor> IGEVStereoImpl::UpdateFast(std::vector<torch::Tensor> net,
+                                                      const std::vector<core::GruContext>& context,
+                                                      const torch::Tensor& corr, const torch::Tensor& disp,
+                                                      torch::Tensor* motion_out) {
+  // core::BasicMultiUpdateBlockImpl::forward (update=false) step by step, with the GRU inputs
+  // assembled by CatChannels and the fused gates; the order of operations is the same.
+  core::BasicMultiUpdateBlockImpl& ub = *update_block;
+  const int n = options_.n_gru_layers;
+  if (n == 3) net[2] = ub.gru16->ForwardFused(net[2], context[2], {core::Pool2x(net[1])});
+  if (n >= 2) {
+    if (n > 2) {
+      net[1] = ub.gru08->ForwardFused(net[1], context[1], {CatChannels({core::Pool2x(net[0]), core::Interp(net[2], net[1])})});
+    } else {
+      net[1] = ub.gru08->ForwardFused(net[1], context[1], {core::Pool2x(net[0])});
+    }
+  }
+  // BasicMotionEncoder: [relu(conv(cat(cor, disp_feat))) (127), disp] (128).
+  core::BasicMotionEncoderImpl& enc = *ub.encoder;
+  torch::Tensor cor = enc.convc1->forward(corr).relu_();
+  cor = enc.convc2->forward(cor).relu_();
+  torch::Tensor dsp = enc.convd1->forward(disp).relu_();
+  dsp = enc.convd2->forward(dsp).relu_();
+  const torch::Tensor features = enc.conv->forward(CatChannels({cor, dsp})).relu_();
+  torch::Tensor x;
+  if (n > 1) {
+    x = CatChannels({features, disp, core::Interp(net[1], net[0])});
+    if (motion_out != nullptr) *motion_out = x.narrow(1, 0, features.size(1) + 1);
+  } else {
+    x = CatChannels({features, disp});
+    if (motion_out != nullptr) *motion_out = x;
+  }
+  net[0] = ub.gru04->ForwardFused(net[0], context[0], {x});
+  return net;
+}
+
 IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch::Tensor& right, bool test_mode,
                                          IGEVStereoTrace* trace) {
   THROW_CHECK(left.dim() == 4 && left.size(1) == 3) << "left image must be (B,3,H,W), got " << left.sizes();
@@ -113,7 +165,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   const auto dtype = desc->weight.scalar_type() == torch::kFloat64 ? torch::kFloat64 : torch::kFloat32;
   const bool training = is_training();
   const auto fmt2d = options_.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
-  const auto fmt3d = options_.channels_last ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous;
+  const auto fmt3d = options_.channels_last_3d ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous;
   auto cl = [&](const torch::Tensor& x) { return x.contiguous(x.dim() == 5 ? fmt3d : fmt2d); };
   auto record = [&](const std::string& name, const torch::Tensor& x) {
     if (trace != nullptr) (*trace)[name] = x.detach().contiguous().clone();
@@ -126,8 +178,10 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     THROW_CHECK(!torch::GradMode::is_enabled()) << "VolumeMode::kFused has no autograd; use kReference to train";
   }
   timings_ = IGEVStereoTimings();
+  cpu_timings_ = IGEVStereoTimings();
   Timer total_timer;
-  StageTimer stage(timing_, device);
+  const double cpu_start = ProcessCpuSeconds();
+  StageTimer stage(timing_, device, &timings_, &cpu_timings_);
 
   // ---- Normalisation 2·(x/255) − 1 of the padded 0..255 images (padding commutes with it).
   auto normalise = [&](const torch::Tensor& image) {
@@ -160,20 +214,20 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   record("hook.stem_4#0.out", stem_4xy.narrow(0, 0, batch));
   record("hook.stem_2#1.out", stem_2xy.narrow(0, batch, batch));
   record("hook.stem_4#1.out", stem_4xy.narrow(0, batch, batch));
-  features_left[0] = cl(torch::cat({features_left[0], stem_4xy.narrow(0, 0, batch)}, 1));
-  features_right[0] = cl(torch::cat({features_right[0], stem_4xy.narrow(0, batch, batch)}, 1));
+  features_left[0] = cl(CatChannels({features_left[0], stem_4xy.narrow(0, 0, batch)}));
+  features_right[0] = cl(CatChannels({features_right[0], stem_4xy.narrow(0, batch, batch)}));
   for (size_t k = 1; k < features_left.size(); ++k) features_left[k] = cl(features_left[k]);
   const torch::Tensor match = desc->forward(conv->forward(torch::cat({features_left[0], features_right[0]}, 0)));
   const torch::Tensor match_left = match.narrow(0, 0, batch).to(dtype);
   const torch::Tensor match_right = match.narrow(0, batch, batch).to(dtype);
   features_right.clear();
-  stage.Lap(&timings_.features);
+  stage.Lap(&IGEVStereoTimings::features);
 
   // ---- Group-wise correlation volume, regularisation, initial disparity.
   const int64_t num_disp = options_.max_disp / 4;
   torch::Tensor gwc_volume = fused ? BuildGwcVolumeFused(match_left, match_right, num_disp, 8)
                                    : BuildGwcVolumeReference(match_left, match_right, num_disp, 8);
-  stage.Lap(&timings_.cost_volume);
+  stage.Lap(&IGEVStereoTimings::cost_volume);
   gwc_volume = corr_stem->forward(cl(gwc_volume));
   record("hook.corr_stem#0.out", gwc_volume);
   gwc_volume = corr_feature_att->forward(gwc_volume, features_left[0]);
@@ -185,7 +239,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   record("hook.classifier#0.out", cls);
   const torch::Tensor prob = torch::softmax(cls.squeeze(1), 1);
   const torch::Tensor init_disp = DisparityRegression(prob);  // (B,1,h,w), 1/4-res pixels
-  stage.Lap(&timings_.aggregation);
+  stage.Lap(&IGEVStereoTimings::aggregation);
 
   // ---- Upsampling weights of the initial disparity (Python: only when not test_mode).
   torch::Tensor spx_pred;
@@ -209,21 +263,27 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     record("hook.cnet#0.out" + std::to_string(i) + ".0", cnet_list[i][0]);
     record("hook.cnet#0.out" + std::to_string(i) + ".1", cnet_list[i][1]);
     net_list.push_back(cl(torch::tanh(cnet_list[i][0])));
-    const auto& zqr = context_zqr_convs[i]->as<nn::Conv2dImpl>();
-    const torch::Tensor czrq = zqr->forward(torch::relu(cnet_list[i][1]));
+    // zqr conv split into its (cz, cr, cq) output thirds: three convolutions that write each term
+    // in the GRU's memory format, instead of one conv and three strided copies.
+    const auto* zqr = context_zqr_convs[i]->as<nn::Conv2dImpl>();
+    const torch::Tensor inp = torch::relu(cnet_list[i][1]);
     const int64_t chunk = zqr->options.out_channels() / 3;
+    auto third = [&](int64_t k) {
+      return F::conv2d(inp, zqr->weight.narrow(0, k * chunk, chunk),
+                       F::Conv2dFuncOptions().bias(zqr->bias.narrow(0, k * chunk, chunk)).padding(1));
+    };
     core::GruContext c;
-    c.cz = cl(czrq.narrow(1, 0, chunk));
-    c.cr = cl(czrq.narrow(1, chunk, chunk));
-    c.cq = cl(czrq.narrow(1, 2 * chunk, chunk));
+    c.cz = cl(third(0));
+    c.cr = cl(third(1));
+    c.cq = cl(third(2));
     context.push_back(std::move(c));
   }
-  stage.Lap(&timings_.context);
+  stage.Lap(&IGEVStereoTimings::context);
 
   // ---- Combined geometry encoding volume (float32, outside autocast in the Python code).
   const CombinedGeoEncodingVolume geo_fn(match_left, match_right, geo_encoding_volume.to(dtype),
                                          options_.corr_levels, options_.corr_radius);
-  stage.Lap(&timings_.geo_volume);
+  stage.Lap(&IGEVStereoTimings::geo_volume);
 
   // ---- GRU iterations.
   IGEVStereoOutput out;
@@ -233,20 +293,26 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   for (int itr = 0; itr < iters; ++itr) {
     disp = disp.detach();
     const torch::Tensor geo_feat = cl(geo_fn(disp, fused));
-    stage.Lap(&timings_.lookup);
+    stage.Lap(&IGEVStereoTimings::lookup);
     const bool traced = trace != nullptr && (itr == 0 || itr == iters - 1);
     const std::string tag = "#" + std::to_string(itr);
     if (traced) record("hook.update_block.encoder" + tag + ".in0", disp);
     const torch::Tensor disp_in = cl(disp);
-    core::UpdateBlockOutput up = update_block->forward(std::move(net_list), context, geo_feat, disp_in,
-                                                       /*iter04=*/true, /*iter08=*/n_layers >= 2,
-                                                       /*iter16=*/n_layers == 3, /*update=*/false);
-    net_list = std::move(up.net);
     const bool upsample = keep_all || itr == iters - 1;
+    torch::Tensor delta_disp, mask_feat_4, motion;
+    if (options_.fused_gru && core::InPlaceAllowed()) {
+      net_list = UpdateFast(std::move(net_list), context, geo_feat, disp_in, &motion);
+    } else {
+      core::UpdateBlockOutput up = update_block->forward(std::move(net_list), context, geo_feat, disp_in,
+                                                         /*iter04=*/true, /*iter08=*/n_layers >= 2,
+                                                         /*iter16=*/n_layers == 3, /*update=*/false);
+      net_list = std::move(up.net);
+      // The encoder output is internal to the update block: recomputed for the trace.
+      if (traced) motion = update_block->encoder->forward(disp_in, geo_feat);
+    }
     // The update block's heads; mask_feat_4 only feeds the upsampling, so it is skipped when the
     // prediction of this iteration is not upsampled (test mode), which changes no number.
-    const torch::Tensor delta_disp = update_block->disp_head->forward(net_list[0]);
-    torch::Tensor mask_feat_4;
+    delta_disp = update_block->disp_head->forward(net_list[0]);
     if (upsample || traced) mask_feat_4 = update_block->mask_feat_4->forward(net_list[0]);
     if (traced) {
       for (size_t k = 0; k < net_list.size(); ++k) {
@@ -254,22 +320,22 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
       }
       record("hook.update_block" + tag + ".out1", mask_feat_4);
       record("hook.update_block" + tag + ".out2", delta_disp);
-      // The encoder output is internal to the update block: recomputed for the trace.
-      record("hook.update_block.encoder" + tag + ".out", update_block->encoder->forward(disp_in, geo_feat));
+      record("hook.update_block.encoder" + tag + ".out", motion);
     }
     disp = disp + delta_disp;
-    stage.Lap(&timings_.update);
+    stage.Lap(&IGEVStereoTimings::update);
     if (!upsample) continue;
     out.disparities.push_back(padder.Unpad(UpsampleDisp(disp, mask_feat_4, stem_2x)));
-    stage.Lap(&timings_.upsample);
+    stage.Lap(&IGEVStereoTimings::upsample);
   }
   out.disparity = out.disparities.back();
   out.disparity_quarter = disp;
   if (!test_mode) {
     out.init_disparity = padder.Unpad(core::ContextUpsample(init_disp * 4., spx_pred.to(dtype)).unsqueeze(1));
-    stage.Lap(&timings_.upsample);
+    stage.Lap(&IGEVStereoTimings::upsample);
   }
   timings_.total = total_timer.ElapsedSeconds();
+  cpu_timings_.total = ProcessCpuSeconds() - cpu_start;
   return out;
 }
 

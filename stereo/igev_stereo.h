@@ -60,8 +60,11 @@ struct IGEVStereoOptions {
   VolumeMode volume_mode = VolumeMode::kAuto;
   // Keep every iteration's upsampled prediction in test mode too (one upsampling each).
   bool keep_all_iterations = false;
-  // Convolutions in channels-last memory format (oneDNN's fast CPU path).
+  // 2-D convolutions in channels-last memory format (oneDNN's fast CPU path).
   bool channels_last = true;
+  // The 3-D volumes in channels-last-3d format too. LibTorch 1.13's oneDNN convolution has no
+  // channels-last-3d path (it reorders to NCDHW), so the default keeps them contiguous.
+  bool channels_last_3d = false;
   // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
   bool fused_gru = true;
 
@@ -107,8 +110,10 @@ class IGEVStereoImpl : public torch::nn::Module {
 
   const IGEVStereoOptions& options() const { return options_; }
   void set_iterations(int iterations);
-  // Times of the last forward() (synchronised per stage only when timing is enabled).
+  // Wall-clock times of the last forward() (filled only when timing is enabled; CUDA work is
+  // synchronised per stage then), and the process CPU times of the same stages (all threads).
   const IGEVStereoTimings& timings() const { return timings_; }
+  const IGEVStereoTimings& cpu_timings() const { return cpu_timings_; }
   void set_timing(bool enabled) { timing_ = enabled; }
 
   // Submodules in the Python registration order (state_dict order).
@@ -130,9 +135,13 @@ class IGEVStereoImpl : public torch::nn::Module {
   torch::nn::Conv3d classifier{nullptr};
 
  private:
+  // Inference schedule of the update block (hidden states only; see the .cc).
+  std::vector<torch::Tensor> UpdateFast(std::vector<torch::Tensor> net, const std::vector<core::GruContext>& context,
+                                        const torch::Tensor& corr, const torch::Tensor& disp, torch::Tensor* motion_out);
   torch::Tensor UpsampleDisp(const torch::Tensor& disp, const torch::Tensor& mask_feat_4, const torch::Tensor& stem_2x);
   IGEVStereoOptions options_;
   IGEVStereoTimings timings_;
+  IGEVStereoTimings cpu_timings_;
   bool timing_ = false;
 };
 TORCH_MODULE(IGEVStereo);

@@ -12,6 +12,7 @@
 #include "io/base/logging.h"
 #include "io/base/progress.h"
 #include "stereo/core/runtime.h"
+#include "stereo/core/cpu_allocator.h"
 #include "stereo/core/state_dict.h"
 #include "stereo/igev_stereo.h"
 
@@ -112,6 +113,7 @@ StereoMatcher::StereoMatcher(const StereoMatcherOptions& options) : impl_(std::m
   options.Check();
   impl_->options = options;
   core::SetNumThreads(options.num_threads);
+  if (options.caching_allocator) core::EnableCachingCpuAllocator();
   impl_->device = torch::Device(core::CheckDeviceName(options.device));
   const std::string& weights = options.weights;
   if (!FileExists(weights)) {

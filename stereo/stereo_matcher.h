@@ -28,6 +28,9 @@ struct StereoMatcherOptions {
   std::string device = "cpu";
   // LibTorch intra-op threads; <= 0: all cores.
   int num_threads = 0;
+  // Process-wide: install the core's caching CPU allocator (stereo/core/cpu_allocator.h: huge
+  // pages, freed blocks reused), which halves the CPU time of the non-iterative stages here.
+  bool caching_allocator = true;
 
   // Throws igev::Error naming the bad field.
   void Check() const;

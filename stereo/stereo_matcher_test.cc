@@ -12,6 +12,7 @@
 #include <torch/torch.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
@@ -97,7 +98,10 @@ TEST(FindStereoPairs, FilesFoldersAndPatterns) {
     WritePng(dir, "image_2/" + n, img);
     WritePng(dir, "image_3/" + n, img);
   }
-  WritePng(dir, "image_2/notes.txt.png.bak", img);  // not an image extension: ignored
+  {
+    std::ofstream notes(JoinPath(dir, "image_2/notes.txt"));  // not an image: ignored
+    notes << "calibration notes";
+  }
   auto pairs = FindStereoPairs(JoinPath(dir, "image_2"), JoinPath(dir, "image_3"));
   ASSERT_EQ(pairs.size(), 2u);
   EXPECT_EQ(pairs[0].name, "000000_10");
@@ -195,35 +199,34 @@ TEST(StereoMatcher, RejectsMissingAndWrongWeights) {
   ExpectDataError([&] { StereoMatcher m(options); }, "cnet.conv1.weight");
 }
 
-// The demo path through files: case_b's inputs are 8-bit images stored as floats, so PNGs of
-// them read by ReadStereoPair and run by the matcher (3 iterations) give the authors' test_mode
-// output.
-TEST(StereoMatcher, DemoPathThroughPngFilesMatchesTheFixture) {
+// The matcher on the fixture's own inputs (float RGB 0..255, handed over as CV_32FC3 in RGB order)
+// gives the authors' test_mode output: the HWC→CHW conversion, channel order and the demo path
+// (3 iterations, test mode) are those of the Python code. File decoding is covered above
+// (RGB order) and by RunStereo below (files → the same numbers as Match).
+TEST(StereoMatcher, MatchReproducesTheFixture) {
   IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
   IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_stereo/case_b.pt");
   const auto fx = core::LoadTensorFile(case_b);
-  const std::string dir = testing::CreateTestDir("stereo_demo");
-  auto to_png = [&](const std::string& key) {
+  auto to_mat = [&](const std::string& key) {
     const torch::Tensor t = fx.at(key)[0].permute({1, 2, 0}).contiguous();  // (H,W,3) RGB 0..255
-    EXPECT_EQ((t - t.round()).abs().max().item<float>(), 0.f) << key << " is not 8-bit";
-    const torch::Tensor u8 = t.to(torch::kUInt8).contiguous();
-    cv::Mat rgb(static_cast<int>(t.size(0)), static_cast<int>(t.size(1)), CV_8UC3, u8.data_ptr<uint8_t>());
-    const std::string path = JoinPath(dir, key + ".png");
-    io::WriteImageRgb(path, rgb.clone());
-    return path;
+    return cv::Mat(static_cast<int>(t.size(0)), static_cast<int>(t.size(1)), CV_32FC3, t.data_ptr<float>()).clone();
   };
-  const std::string left = to_png("left"), right = to_png("right");
   StereoMatcherOptions options;
   options.weights = weights;
   options.iterations = 3;
   StereoMatcher matcher(options);
-  const cv::Mat disp = matcher.MatchFiles(left, right);
+  const cv::Mat disp = matcher.Match(to_mat("left"), to_mat("right"));
   const torch::Tensor expected = fx.at("test_mode_out")[0][0].contiguous();
   ASSERT_EQ(disp.rows, expected.size(0));
   ASSERT_EQ(disp.cols, expected.size(1));
   const cv::Mat expected_mat(disp.rows, disp.cols, CV_32FC1, expected.data_ptr<float>());
   EXPECT_LE(cv::norm(disp, expected_mat, cv::NORM_INF), 1e-3);
   EXPECT_GT(matcher.last_seconds(), 0);
+  // Swapping the channels (BGR) changes the result: the order matters and is RGB.
+  cv::Mat bgr_left, bgr_right;
+  cv::cvtColor(to_mat("left"), bgr_left, cv::COLOR_RGB2BGR);
+  cv::cvtColor(to_mat("right"), bgr_right, cv::COLOR_RGB2BGR);
+  EXPECT_GT(cv::norm(matcher.Match(bgr_left, bgr_right), expected_mat, cv::NORM_INF), 1e-2);
 }
 
 TEST(RunStereo, WritesEveryOutputAndNothingOnBadInput) {

@@ -53,11 +53,18 @@ ResidualBlockImpl::ResidualBlockImpl(int64_t in_planes, int64_t planes, int64_t 
   if (!(stride == 1 && in_planes == planes)) {
     // Python: self.norm3 = BatchNorm2d(planes); self.downsample = Sequential(Conv2d 1×1, self.norm3).
     norm3 = register_module("norm3", nn::BatchNorm2d(planes));
-    downsample = register_module("downsample", nn::Sequential(Conv(in_planes, planes, 1, stride, 0), norm3));
+    downsample_conv_ = Conv(in_planes, planes, 1, stride, 0);
+    downsample = register_module("downsample", nn::Sequential(downsample_conv_, norm3));
   }
 }
 
 torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
+  if (!is_training() && core::InPlaceAllowed()) {
+    torch::Tensor y = fold1_.Forward(x, conv1, norm1).relu_();
+    y = fold2_.Forward(y, conv2, norm2).relu_();
+    if (downsample) return y.add_(fold3_.Forward(x, downsample_conv_, norm3)).relu_();
+    return y.add_(x).relu_();
+  }
   torch::Tensor y = Relu_(norm1->forward(conv1->forward(x)));
   y = Relu_(norm2->forward(conv2->forward(y)));
   const torch::Tensor shortcut = downsample ? downsample->forward(x) : x;
@@ -85,7 +92,8 @@ MultiBasicEncoderImpl::MultiBasicEncoderImpl(std::array<int64_t, 3> hidden_dims,
 
 ContextLevels MultiBasicEncoderImpl::forward(const torch::Tensor& input, int num_layers) {
   THROW_CHECK(num_layers >= 1 && num_layers <= 3) << "MultiBasicEncoder num_layers must be 1..3";
-  torch::Tensor x = Relu_(norm1->forward(conv1->forward(input)));
+  torch::Tensor x = !is_training() && core::InPlaceAllowed() ? fold1_.Forward(input, conv1, norm1).relu_()
+                                                              : Relu_(norm1->forward(conv1->forward(input)));
   x = layer1->forward(x);
   x = layer2->forward(x);
   x = layer3->forward(x);

@@ -13,12 +13,16 @@
 #include <cstdint>
 #include <vector>
 
+#include "stereo/fast_ops.h"
+
 namespace igev::stereo {
 
 // ResidualBlock(in, out, norm_fn='batch', stride) of the context network: conv1 3×3 (stride, bias)
 // → norm1 → ReLU → conv2 3×3 (bias) → norm2 → ReLU, shortcut downsample = [Conv2d 1×1 stride
 // (bias), norm3] when stride ≠ 1 or in ≠ out; out = ReLU(x + y). norm3 and downsample.1 are the
 // same BatchNorm2d, registered under both names (both appear in the authors' state_dict).
+// In eval mode without autograd the BatchNorms are folded into the convolutions (same numbers up
+// to rounding, one pass less per norm).
 class ResidualBlockImpl : public torch::nn::Module {
  public:
   ResidualBlockImpl(int64_t in_planes, int64_t planes, int64_t stride = 1);
@@ -27,6 +31,10 @@ class ResidualBlockImpl : public torch::nn::Module {
   torch::nn::Conv2d conv1{nullptr}, conv2{nullptr};
   torch::nn::BatchNorm2d norm1{nullptr}, norm2{nullptr}, norm3{nullptr};
   torch::nn::Sequential downsample{nullptr};  // null when the shortcut is the identity
+
+ private:
+  torch::nn::Conv2d downsample_conv_{nullptr};  // = downsample[0] (not registered twice)
+  FoldedConvBatchNorm fold1_, fold2_, fold3_;
 };
 TORCH_MODULE(ResidualBlock);
 
@@ -49,6 +57,9 @@ class MultiBasicEncoderImpl : public torch::nn::Module {
   torch::nn::Conv2d conv1{nullptr};
   torch::nn::Sequential layer1{nullptr}, layer2{nullptr}, layer3{nullptr}, layer4{nullptr}, layer5{nullptr};
   torch::nn::ModuleList outputs04{nullptr}, outputs08{nullptr}, outputs16{nullptr};
+
+ private:
+  FoldedConvBatchNorm fold1_;
 };
 TORCH_MODULE(MultiBasicEncoder);
 
