@@ -1,0 +1,113 @@
+// igev_train: trains IGEV-MVS or IGEV-Stereo in C++ (mvs/training/trainer.h), and exports
+// checkpoints for shipping.
+//
+//   igev_train mvs --data synth_mvs --out runs/mvs --val-data synth_mvs_val --steps 20000 \
+//       --batch 2 --crop 256x320 --iters 8 --checkpoint-every 50 --val-every 500 --threads 2
+//   igev_train mvs ... --resume auto        # continue from the latest checkpoint in --out
+//   igev_train stereo --data synth_stereo --out runs/stereo --crop 160x320 --iters 6
+//   igev_train export --in runs/mvs/checkpoints/step_0020000.ckpt --out data/models/igev_mvs.ckpt --fp16
+// Checkpoints are in the authors' format ({'model': {'module.' + name: tensor}}): their Python
+// evaluate_mvs.py / evaluate_stereo.py loads them. SIGINT / SIGTERM stop after the current step with
+// a checkpoint.
+#include <CLI/CLI.hpp>
+
+#include <cstdlib>
+#include <iostream>
+
+#include "io/base/check.h"
+#include "io/base/logging.h"
+#include "mvs/training/trainer.h"
+
+namespace {
+
+void ParseCrop(const std::string& text, int* height, int* width) {
+  if (text.empty()) return;
+  const size_t x = text.find('x');
+  THROW_CHECK(x != std::string::npos) << "--crop must be HxW (e.g. 256x320), got '" << text << "'";
+  *height = std::stoi(text.substr(0, x));
+  *width = std::stoi(text.substr(x + 1));
+}
+
+void AddTrainOptions(CLI::App* cmd, igev::training::TrainOptions* o, std::string* crop, std::string* schedule) {
+  cmd->add_option("--data", o->data_dir, "training data root")->required();
+  cmd->add_option("--out", o->output_dir, "output folder (checkpoints/, log.csv, val.csv, curves.png)")->required();
+  cmd->add_option("--val-data", o->val_data_dir, "held-out set in the same layout (validation)");
+  cmd->add_option("--resume", o->resume, "checkpoint to resume from (its .optim.pt/.json beside it), or 'auto'");
+  cmd->add_option("--init-weights", o->init_weights, "start from these weights with a fresh optimiser");
+  cmd->add_option("--steps", o->steps, "optimiser steps in total")->check(CLI::PositiveNumber);
+  cmd->add_option("--run-steps", o->run_steps, "stop this invocation after this many steps (same schedule)");
+  cmd->add_option("--batch", o->batch_size, "batch size")->check(CLI::PositiveNumber);
+  cmd->add_option("--crop", *crop, "training crop HxW, multiples of 32 (mvs: default full images; stereo: 320x736)");
+  cmd->add_option("--iters", o->iterations, "GRU iterations in training (authors: 22)")->check(CLI::PositiveNumber);
+  cmd->add_option("--val-iters", o->val_iterations, "GRU iterations at validation (authors: 32)");
+  cmd->add_option("--lr", o->lr, "max learning rate of the one-cycle schedule (authors: 2e-4)");
+  cmd->add_option("--weight-decay", o->weight_decay, "AdamW weight decay (authors: 1e-5)");
+  cmd->add_option("--clip", o->clip_norm, "gradient norm clip (authors: 1.0)");
+  cmd->add_option("--lr-schedule", *schedule,
+                  "step (one-cycle per step, default) | epoch (per epoch, as train_mvs.py's code) | constant");
+  cmd->add_option("--schedule-steps", o->schedule_steps, "one-cycle total_steps (default steps + 100)");
+  cmd->add_option("--checkpoint-every", o->checkpoint_every, "steps between checkpoints");
+  cmd->add_option("--keep-checkpoints", o->keep_checkpoints, "checkpoints kept (0 = all)");
+  cmd->add_option("--val-every", o->val_every, "steps between validations (0 = never)");
+  cmd->add_option("--val-samples", o->val_samples, "held-out samples per validation");
+  cmd->add_option("--device", o->device, "cpu | cuda | cuda:N");
+  cmd->add_option("--threads", o->threads, "intra-op threads (0 = all cores)");
+  cmd->add_flag("--bf16", o->bf16, "bfloat16 autocast of the forward pass");
+  cmd->add_option("--seed", o->seed, "random seed (data order, augmentation, initial weights)");
+  cmd->add_option("--log-every", o->log_every, "steps between progress lines");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace igev::training;
+  CLI::App app{"Train IGEV-MVS / IGEV-Stereo (the authors' losses, AdamW, one-cycle LR, augmentations)"};
+  app.require_subcommand(1);
+  TrainOptions mvs_options, stereo_options;
+  std::string mvs_crop, stereo_crop, mvs_schedule = "step", stereo_schedule = "step";
+  CLI::App* mvs = app.add_subcommand("mvs", "train IGEV-MVS on the DTU training layout");
+  AddTrainOptions(mvs, &mvs_options, &mvs_crop, &mvs_schedule);
+  mvs->add_option("--views", mvs_options.num_views, "views per sample (authors: 5)");
+  mvs->add_option("--intrinsics-scale", mvs_options.intrinsics_scale,
+                  "factor of K rows 0-1 in the cam files (DTU / igev_synth default: 4)");
+  mvs->add_option("--list", mvs_options.list_file, "scan list file (default: scans.txt or all scans)");
+  mvs->add_option("--lights", mvs_options.lights, "light indices to use (default: all present)");
+  mvs->add_flag("!--no-robust", mvs_options.robust, "no random source views / depth scale");
+  mvs->add_flag("!--no-jitter", mvs_options.color_jitter, "no colour jitter");
+
+  CLI::App* stereo = app.add_subcommand("stereo", "train IGEV-Stereo (Scene Flow / KITTI / Middlebury layouts)");
+  AddTrainOptions(stereo, &stereo_options, &stereo_crop, &stereo_schedule);
+  stereo->add_option("--dataset", stereo_options.stereo_dataset, "sceneflow | kitti | middlebury");
+  stereo->add_flag("!--no-freeze-bn", stereo_options.freeze_bn, "train BatchNorm2d statistics too");
+  stereo->add_flag("!--no-jitter", stereo_options.color_jitter, "no photometric / eraser augmentation");
+  stereo->add_option("--max-disp", stereo_options.max_disp, "loss mask |gt| < max_disp (authors: 192)");
+
+  std::string export_in, export_out;
+  bool fp16 = false;
+  CLI::App* exp = app.add_subcommand("export", "copy a checkpoint, optionally with float16 storage (for shipping)");
+  exp->add_option("--in", export_in, "checkpoint")->required();
+  exp->add_option("--out", export_out, "output checkpoint")->required();
+  exp->add_flag("--fp16", fp16, "store floating tensors as float16");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*exp) {
+      ExportCheckpoint(export_in, export_out, fp16);
+      return EXIT_SUCCESS;
+    }
+    const bool is_mvs = static_cast<bool>(*mvs);
+    TrainOptions o = is_mvs ? mvs_options : stereo_options;
+    o.kind = is_mvs ? TrainKind::kMvs : TrainKind::kStereo;
+    ParseCrop(is_mvs ? mvs_crop : stereo_crop, &o.crop_height, &o.crop_width);
+    o.lr_schedule = ParseLrScheduleMode(is_mvs ? mvs_schedule : stereo_schedule);
+    const TrainSummary s = RunTraining(o);
+    std::cout << "steps " << s.first_step << " -> " << s.last_step << ", " << s.steps_per_hour
+              << " steps/hour, last loss " << s.last_loss << ", checkpoint " << s.last_checkpoint << "\n";
+  } catch (const igev::DataError& e) {
+    std::cerr << "data error: " << e.what() << "\n";
+    return EXIT_FAILURE;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return EXIT_FAILURE;
+  }
+  return EXIT_SUCCESS;
+}

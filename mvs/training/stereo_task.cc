@@ -1,0 +1,181 @@
+// The IGEV-Stereo training task (built when the stereo network library exists): Scene Flow / KITTI /
+// Middlebury batches with the authors' augmentor, the authors' stereo loss, freeze_bn, EPE / bad-3.
+#include <algorithm>
+#include <cmath>
+
+#include "io/base/check.h"
+#include "io/base/logging.h"
+#include "mvs/training/train_task.h"
+
+#ifdef IGEV_HAVE_STEREO_NET
+#include "mvs/training/losses.h"
+#include "mvs/training/stereo_dataset.h"
+#include "stereo/igev_stereo.h"
+#endif
+
+namespace igev::training {
+
+#ifndef IGEV_HAVE_STEREO_NET
+std::unique_ptr<TrainTask> MakeStereoTask(const TrainOptions&, const torch::Device&) {
+  THROW_CHECK(false) << "this build has no IGEV-Stereo network (igev_stereo_net): stereo training is unavailable";
+  return nullptr;
+}
+#else
+namespace {
+
+torch::Tensor ImageTensor(const cv::Mat& rgb) {
+  cv::Mat f;
+  rgb.convertTo(f, CV_32FC3);
+  return torch::from_blob(f.data, {f.rows, f.cols, 3}, torch::kFloat32).permute({2, 0, 1}).clone();
+}
+
+torch::Tensor MapTensor(const cv::Mat& m) {
+  cv::Mat f = m.isContinuous() ? m : m.clone();
+  return torch::from_blob(f.data, {1, f.rows, f.cols}, torch::kFloat32).clone();
+}
+
+struct StereoBatch {
+  torch::Tensor left, right;  // (B,3,H,W) 0..255
+  torch::Tensor disparity;    // (B,1,H,W)
+  torch::Tensor valid;        // (B,H,W)
+};
+
+StereoBatch Collate(const std::vector<StereoSample>& samples, const torch::Device& device) {
+  std::vector<torch::Tensor> l, r, d, v;
+  for (const StereoSample& s : samples) {
+    THROW_CHECK(s.left.size() == samples[0].left.size()) << "samples of one batch must have one size (" << s.name << ")";
+    l.push_back(ImageTensor(s.left));
+    r.push_back(ImageTensor(s.right));
+    d.push_back(MapTensor(s.disparity));
+    v.push_back(MapTensor(s.valid).squeeze(0));
+  }
+  return {torch::stack(l).to(device), torch::stack(r).to(device), torch::stack(d).to(device),
+          torch::stack(v).to(device)};
+}
+
+class StereoTask : public TrainTask {
+ public:
+  StereoTask(const TrainOptions& options, const torch::Device& device) : options_(options), device_(device) {
+    StereoDatasetOptions data;
+    data.root = options.data_dir;
+    data.kind = options.stereo_dataset;
+    train_ = std::make_unique<StereoDataset>(data);
+    LOG_INFO << "Stereo training set " << options.data_dir << " (" << data.kind << "): " << train_->size() << " pairs";
+    augment_.crop_height = options.crop_height > 0 ? options.crop_height : 320;
+    augment_.crop_width = options.crop_width > 0 ? options.crop_width : 736;
+    augment_.photometric = options.color_jitter;
+    if (train_->sparse()) {
+      // SparseFlowAugmentor: ColorJitter(0.3, 0.3, saturation, hue 0.3/3.14), symmetric, spatial 0.8.
+      augment_.sparse = true;
+      augment_.jitter.brightness = augment_.jitter.contrast = 0.3;
+      augment_.jitter.hue = 0.3 / 3.14;
+      augment_.spatial_prob = 0.8;
+      augment_.yjitter = false;
+    }
+    if (!options.val_data_dir.empty()) {
+      StereoDatasetOptions val = data;
+      val.root = options.val_data_dir;
+      val.split = "";
+      val_ = std::make_unique<StereoDataset>(val);
+      LOG_INFO << "Stereo validation set " << options.val_data_dir << ": " << val_->size() << " pairs";
+    }
+    stereo::IGEVStereoOptions net_options;
+    net_options.iterations = options.iterations;
+    net_options.max_disp = 192;
+    net_ = stereo::IGEVStereo(net_options);
+    net_->to(device_);
+  }
+
+  torch::nn::Module& net() override { return *net_; }
+  std::string name() const override { return "igev_stereo"; }
+  int64_t train_size() const override { return train_->size(); }
+  std::string metric_name() const override { return "epe"; }
+  std::string val_a_name() const override { return "epe"; }
+  std::string val_b_name() const override { return "bad3_pct"; }
+
+  // train_stereo.py: model.train(); model.module.freeze_bn() puts every BatchNorm2d in eval mode
+  // (running statistics used and not updated; affine parameters still trained). BatchNorm3d trains.
+  void SetTrainMode() override {
+    net_->train(true);
+    if (!options_.freeze_bn) return;
+    for (const auto& m : net_->modules(/*include_self=*/false)) {
+      if (m->as<torch::nn::BatchNorm2d>() != nullptr) m->eval();
+    }
+  }
+
+  StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) override {
+    std::vector<StereoSample> samples;
+    for (size_t slot = 0; slot < indices.size(); ++slot) {
+      Rng rng = Rng::For(seed, static_cast<uint64_t>(step), slot);
+      StereoSample s = train_->Load(indices[slot]);
+      AugmentStereo(augment_, rng, &s);
+      samples.push_back(std::move(s));
+    }
+    const StereoBatch batch = Collate(samples, device_);
+    stereo::IGEVStereoOutput out;
+    {
+      AutocastScope autocast(options_.bf16, device_);
+      out = net_->forward(batch.left, batch.right, /*test_mode=*/false);
+    }
+    StepOutput result;
+    result.loss = StereoSequenceLoss(out.init_disparity, out.disparities, batch.disparity, batch.valid, 0.9,
+                                     options_.max_disp);
+    {
+      torch::NoGradGuard no_grad;
+      const torch::Tensor sel =
+          (batch.valid.unsqueeze(1) >= 0.5).logical_and(batch.disparity.abs() < options_.max_disp);
+      const torch::Tensor err = (out.disparities.back().detach().to(torch::kFloat32) - batch.disparity).abs();
+      result.metric = sel.any().item<bool>() ? err.masked_select(sel).mean().item<double>() : 0.0;
+    }
+    return result;
+  }
+
+  // evaluate_stereo.py validate_sceneflow: valid >= 0.5 and |gt| < 192; EPE = mean over images of
+  // each image's mean error; bad-3 = % of error > 3 px pooled over all valid pixels.
+  ValFigures Validate(int samples, int iterations) override {
+    ValFigures figures;
+    if (!val_) return figures;
+    const int64_t n = samples <= 0 ? val_->size() : std::min<int64_t>(samples, val_->size());
+    net_->eval();
+    net_->set_iterations(iterations);
+    torch::NoGradGuard no_grad;
+    double epe = 0, bad = 0, pixels = 0;
+    for (int64_t i = 0; i < n; ++i) {
+      const StereoBatch batch = Collate({val_->Load(i * val_->size() / n)}, device_);
+      stereo::IGEVStereoOutput out;
+      {
+        AutocastScope autocast(options_.bf16, device_);
+        out = net_->forward(batch.left, batch.right, /*test_mode=*/true);
+      }
+      const torch::Tensor sel = (batch.valid.unsqueeze(1) >= 0.5).logical_and(batch.disparity.abs() < 192);
+      if (!sel.any().item<bool>()) continue;
+      const torch::Tensor err = (out.disparity.to(torch::kFloat32) - batch.disparity).abs().masked_select(sel);
+      epe += err.mean().item<double>();
+      bad += (err > 3.0).sum().item<double>();
+      pixels += static_cast<double>(err.numel());
+      ++figures.samples;
+    }
+    net_->set_iterations(options_.iterations);
+    if (figures.samples > 0) {
+      figures.a = epe / figures.samples;
+      figures.b = 100.0 * bad / pixels;
+    }
+    return figures;
+  }
+
+ private:
+  TrainOptions options_;
+  torch::Device device_;
+  StereoAugmentOptions augment_;
+  std::unique_ptr<StereoDataset> train_, val_;
+  stereo::IGEVStereo net_{nullptr};
+};
+
+}  // namespace
+
+std::unique_ptr<TrainTask> MakeStereoTask(const TrainOptions& options, const torch::Device& device) {
+  return std::make_unique<StereoTask>(options, device);
+}
+#endif
+
+}  // namespace igev::training

@@ -1,0 +1,64 @@
+// Internal interface between the generic training loop (trainer.cc) and the two networks' tasks
+// (mvs_task.cc, stereo_task.cc): building the network, loading a batch, the forward + loss, and
+// the validation figures. Also used by the tests to run single steps.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mvs/training/trainer.h"
+
+namespace igev::training {
+
+struct StepOutput {
+  torch::Tensor loss;   // 0-d float32, differentiable
+  double metric = 0;    // the training batch figure (MVS abs-rel, stereo EPE) of the final prediction
+};
+
+struct ValFigures {
+  double a = 0, b = 0;  // MVS: abs_rel, within_1pct; stereo: epe, bad3
+  int samples = 0;
+};
+
+class TrainTask {
+ public:
+  virtual ~TrainTask() = default;
+  virtual torch::nn::Module& net() = 0;
+  // "igev_mvs" / "igev_stereo".
+  virtual std::string name() const = 0;
+  virtual int64_t train_size() const = 0;
+  // module.train() plus the task's BatchNorm policy (stereo: freeze_bn).
+  virtual void SetTrainMode() = 0;
+  // Loads the batch of samples `indices` with the training randomisation drawn from
+  // Rng::For(seed, step, slot) and runs forward + loss (under bf16 autocast if enabled).
+  virtual StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) = 0;
+  // Evaluates the held-out set (eval mode, no grad); samples <= 0 means all.
+  virtual ValFigures Validate(int samples, int iterations) = 0;
+  // Column names of the training metric and the two validation figures.
+  virtual std::string metric_name() const = 0;
+  virtual std::string val_a_name() const = 0;
+  virtual std::string val_b_name() const = 0;
+};
+
+std::unique_ptr<TrainTask> MakeMvsTask(const TrainOptions& options, const torch::Device& device);
+// Throws igev::Error if the project was built without the stereo network.
+std::unique_ptr<TrainTask> MakeStereoTask(const TrainOptions& options, const torch::Device& device);
+
+// bfloat16 autocast of the enclosed region on the device's autocast (CPU or CUDA) when enabled.
+class AutocastScope {
+ public:
+  AutocastScope(bool enabled, const torch::Device& device);
+  ~AutocastScope();
+  AutocastScope(const AutocastScope&) = delete;
+  AutocastScope& operator=(const AutocastScope&) = delete;
+
+ private:
+  bool enabled_;
+  bool cuda_;
+  bool previous_ = false;
+};
+
+}  // namespace igev::training

@@ -1,0 +1,338 @@
+#include "mvs/training/trainer.h"
+
+#include <torch/torch.h>
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "io/base/check.h"
+#include "io/base/file_util.h"
+#include "io/base/logging.h"
+#include "io/base/progress.h"
+#include "io/checkpoint/torch_archive.h"
+#include "mvs/training/optimizer.h"
+#include "mvs/training/random.h"
+#include "mvs/training/train_log.h"
+#include "mvs/training/train_task.h"
+#include "stereo/core/runtime.h"
+#include "stereo/core/state_dict.h"
+
+namespace igev::training {
+namespace {
+
+std::atomic<int> g_stop_signal{0};
+void HandleStopSignal(int sig) { g_stop_signal.store(sig); }
+
+std::string CheckpointBase(const std::string& output_dir, int64_t step) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "step_%07lld", static_cast<long long>(step));
+  return JoinPath(JoinPath(output_dir, "checkpoints"), buf);
+}
+
+// "<dir>/step_0000100.ckpt" -> "<dir>/step_0000100".
+std::string StripCkpt(const std::string& path) {
+  const std::string ext = ".ckpt";
+  if (path.size() > ext.size() && path.compare(path.size() - ext.size(), ext.size(), ext) == 0) {
+    return path.substr(0, path.size() - ext.size());
+  }
+  return path;
+}
+
+nlohmann::json OptionsJson(const TrainOptions& o) {
+  nlohmann::json j;
+  j["kind"] = o.kind == TrainKind::kMvs ? "mvs" : "stereo";
+  j["data_dir"] = o.data_dir;
+  j["val_data_dir"] = o.val_data_dir;
+  j["steps"] = o.steps;
+  j["batch_size"] = o.batch_size;
+  j["crop"] = {o.crop_height, o.crop_width};
+  j["iterations"] = o.iterations;
+  j["lr"] = o.lr;
+  j["weight_decay"] = o.weight_decay;
+  j["eps"] = o.eps;
+  j["clip_norm"] = o.clip_norm;
+  j["lr_schedule"] = LrScheduleModeName(o.lr_schedule);
+  j["schedule_steps"] = o.schedule_steps > 0 ? o.schedule_steps : o.steps + 100;
+  j["bf16"] = o.bf16;
+  j["seed"] = o.seed;
+  j["num_views"] = o.num_views;
+  j["robust"] = o.robust;
+  j["color_jitter"] = o.color_jitter;
+  j["stereo_dataset"] = o.stereo_dataset;
+  j["freeze_bn"] = o.freeze_bn;
+  return j;
+}
+
+struct ResumeState {
+  int64_t step = 0;
+  double elapsed = 0;
+};
+
+void SaveTrainingCheckpoint(const std::string& output_dir, int64_t step, double elapsed, const TrainOptions& options,
+                            torch::nn::Module& net, const AdamW& optimizer, const std::string& task_name) {
+  const std::string base = CheckpointBase(output_dir, step);
+  CreateDirs(JoinPath(output_dir, "checkpoints"));
+  ckpt::NamedTensors state;
+  for (const auto& [name, t] : optimizer.StateTensors()) state.emplace_back(name, core::FromTorch(t));
+  ckpt::WriteTensorDict(base + ".optim.pt", state);
+  core::SaveCheckpoint(base + ".ckpt", net, "module.", "model");
+  nlohmann::json j;
+  j["network"] = task_name;
+  j["step"] = step;
+  j["elapsed_seconds"] = elapsed;
+  j["seed"] = options.seed;
+  j["checkpoint"] = base + ".ckpt";
+  j["optimizer"] = base + ".optim.pt";
+  j["options"] = OptionsJson(options);
+  WriteFileAtomically(base + ".json", [&](std::ostream& out) { out << j.dump(2) << "\n"; }, false);
+}
+
+void PruneCheckpoints(const std::string& output_dir, int keep) {
+  if (keep <= 0) return;
+  const std::string dir = JoinPath(output_dir, "checkpoints");
+  if (!DirExists(dir)) return;
+  std::vector<std::string> bases;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string p = e.path().string();
+    if (p.size() > 5 && p.substr(p.size() - 5) == ".json") bases.push_back(p.substr(0, p.size() - 5));
+  }
+  std::sort(bases.begin(), bases.end());
+  for (size_t i = 0; i + keep < bases.size(); ++i) {
+    for (const char* ext : {".json", ".ckpt", ".optim.pt"}) std::filesystem::remove(bases[i] + ext);
+  }
+}
+
+torch::Device ParseDevice(const std::string& name) {
+  core::CheckDeviceName(name);
+  return torch::Device(name);
+}
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+}  // namespace
+
+void TrainOptions::Check() const {
+  THROW_CHECK(!data_dir.empty()) << "TrainOptions.data_dir is empty";
+  THROW_CHECK(!output_dir.empty()) << "TrainOptions.output_dir is empty";
+  THROW_CHECK_GE(steps, 1) << "TrainOptions.steps";
+  THROW_CHECK_GE(batch_size, 1) << "TrainOptions.batch_size";
+  THROW_CHECK_GE(iterations, 1) << "TrainOptions.iterations";
+  THROW_CHECK_GE(val_iterations, 1) << "TrainOptions.val_iterations";
+  THROW_CHECK_GT(lr, 0.0) << "TrainOptions.lr";
+  THROW_CHECK_GE(weight_decay, 0.0) << "TrainOptions.weight_decay";
+  THROW_CHECK_GT(clip_norm, 0.0) << "TrainOptions.clip_norm";
+  THROW_CHECK_GE(checkpoint_every, 1) << "TrainOptions.checkpoint_every";
+  THROW_CHECK_GE(val_every, 0) << "TrainOptions.val_every";
+  THROW_CHECK_GE(log_every, 1) << "TrainOptions.log_every";
+  THROW_CHECK_GE(run_steps, 0) << "TrainOptions.run_steps";
+  // Measured: LibTorch 1.13's CPU backward has no bfloat16 kernel for ReLU6 (the MobileNetV2
+  // backbone): "hardshrink_backward_cpu not implemented for 'BFloat16'".
+  THROW_CHECK(!bf16 || device != "cpu")
+      << "--bf16 training is CUDA-only: LibTorch 1.13 has no bfloat16 CPU backward for ReLU6 (hardtanh)";
+  THROW_CHECK(crop_height % 32 == 0 && crop_width % 32 == 0 && crop_height >= 0 && crop_width >= 0)
+      << "TrainOptions: crop " << crop_height << "x" << crop_width << " must be multiples of 32";
+  THROW_CHECK(schedule_steps == 0 || schedule_steps >= steps)
+      << "TrainOptions.schedule_steps (" << schedule_steps << ") must be 0 or >= steps (" << steps << ")";
+}
+
+std::string FindLatestCheckpoint(const std::string& output_dir) {
+  const std::string dir = JoinPath(output_dir, "checkpoints");
+  if (!DirExists(dir)) return "";
+  std::string best;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    const std::string p = e.path().string();
+    if (p.size() <= 5 || p.substr(p.size() - 5) != ".json") continue;
+    const std::string base = p.substr(0, p.size() - 5);
+    if (!FileExists(base + ".ckpt") || !FileExists(base + ".optim.pt")) continue;
+    if (base > best) best = base;  // zero-padded step numbers sort by step
+  }
+  return best.empty() ? "" : best + ".ckpt";
+}
+
+void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16) {
+  const core::NamedTorchTensors tensors = core::LoadCheckpoint(input, "");
+  ckpt::NamedTensors records;
+  int kept_fp32 = 0;
+  for (const auto& [name, t] : tensors) {
+    torch::Tensor out = t;
+    if (fp16 && t.is_floating_point()) {
+      const torch::Tensor half = t.to(torch::kFloat16);
+      if (half.isfinite().all().item<bool>()) {
+        out = half;
+      } else {
+        ++kept_fp32;
+      }
+    }
+    records.emplace_back(name, core::FromTorch(out));
+  }
+  ckpt::WriteStateDict(output, records, "model");
+  LOG_INFO << "Exported " << records.size() << " tensors from " << input << " to " << output
+           << (fp16 ? " as float16" : "") << (kept_fp32 ? " (" + std::to_string(kept_fp32) + " kept in float32)" : "");
+}
+
+TrainSummary RunTraining(const TrainOptions& options_in) {
+  TrainOptions options = options_in;
+  options.Check();
+  const int threads = core::SetNumThreads(options.threads);
+  const torch::Device device = ParseDevice(options.device);
+  torch::manual_seed(options.seed);  // initial weights
+  LogHeading(std::string("Training ") + (options.kind == TrainKind::kMvs ? "IGEV-MVS" : "IGEV-Stereo"));
+  std::unique_ptr<TrainTask> task =
+      options.kind == TrainKind::kMvs ? MakeMvsTask(options, device) : MakeStereoTask(options, device);
+  torch::nn::Module& net = task->net();
+
+  // ---- Resume or initialise.
+  std::string resume = options.resume;
+  if (resume == "auto") {
+    resume = FindLatestCheckpoint(options.output_dir);
+    if (resume.empty()) LOG_INFO << "No checkpoint in " << options.output_dir << ": starting fresh";
+  }
+  AdamWOptions adam;
+  adam.lr = options.lr;
+  adam.weight_decay = options.weight_decay;
+  adam.eps = options.eps;
+  AdamW optimizer(UniqueNamedParameters(net), adam);
+  ResumeState state;
+  if (!resume.empty()) {
+    const std::string base = StripCkpt(resume);
+    const std::string json_path = base + ".json";
+    const nlohmann::json j = nlohmann::json::parse(ReadFileText(json_path), nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded() || !j.contains("step")) THROW_DATA_ERROR(json_path) << "not a training state file";
+    state.step = j["step"].get<int64_t>();
+    state.elapsed = j.value("elapsed_seconds", 0.0);
+    const int64_t total = options.schedule_steps > 0 ? options.schedule_steps : options.steps + 100;
+    if (j.contains("options") && j["options"].value("schedule_steps", total) != total) {
+      LOG_WARNING << "the LR schedule now has " << total << " steps, the checkpoint's run had "
+                  << j["options"]["schedule_steps"] << ": the resumed run follows a different schedule";
+    }
+    if (j.contains("seed") && j["seed"].get<uint64_t>() != options.seed) {
+      LOG_WARNING << "resuming with seed " << options.seed << " (the checkpoint used " << j["seed"].get<uint64_t>()
+                  << "): the data order differs from the uninterrupted run";
+    }
+    core::LoadStateDictStrict(net, core::LoadCheckpoint(resume, "module."), resume);
+    std::vector<std::pair<std::string, torch::Tensor>> optim;
+    for (const auto& [name, rec] : ckpt::ReadTensorDict(base + ".optim.pt")) optim.emplace_back(name, core::ToTorch(rec));
+    optimizer.LoadStateTensors(optim, base + ".optim.pt");
+    LOG_INFO << "Resumed from " << resume << " at step " << state.step;
+  } else if (!options.init_weights.empty()) {
+    core::LoadStateDictStrict(net, core::LoadCheckpoint(options.init_weights, "module."), options.init_weights);
+    LOG_INFO << "Initial weights from " << options.init_weights;
+  }
+  net.to(device);
+
+  OneCycleOptions cycle;
+  cycle.max_lr = options.lr;
+  cycle.total_steps = options.schedule_steps > 0 ? options.schedule_steps : options.steps + 100;
+  const OneCycleLR schedule(cycle);
+  const int64_t steps_per_epoch = std::max<int64_t>(1, task->train_size() / options.batch_size);
+  LOG_INFO << "steps " << options.steps << ", batch " << options.batch_size << ", " << steps_per_epoch
+           << " steps per epoch, iterations " << options.iterations << ", LR " << options.lr << " one-cycle ("
+           << LrScheduleModeName(options.lr_schedule) << ", total " << cycle.total_steps << "), threads " << threads
+           << ", device " << options.device << (options.bf16 ? ", bf16 autocast" : "");
+
+  TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_a_name(), task->val_b_name());
+  TrainSummary summary;
+  summary.first_step = summary.last_step = state.step;
+  g_stop_signal.store(0);
+  auto old_int = std::signal(SIGINT, HandleStopSignal);
+  auto old_term = std::signal(SIGTERM, HandleStopSignal);
+
+  auto validate = [&](int64_t step) {
+    if (options.val_data_dir.empty()) return;
+    Timer timer;
+    const ValFigures v = task->Validate(options.val_samples, options.val_iterations);
+    log.Add(ValRecord{step, v.a, v.b, timer.ElapsedSeconds()});
+    LOG_INFO << "validation at step " << step << ": " << task->val_a_name() << " " << Fixed(v.a, 5) << ", "
+             << task->val_b_name() << " " << Fixed(v.b, 4) << " (" << v.samples << " samples, "
+             << FormatDuration(timer.ElapsedSeconds()) << ")";
+  };
+  auto checkpoint = [&](int64_t step, double elapsed) {
+    SaveTrainingCheckpoint(options.output_dir, step, elapsed, options, net, optimizer, task->name());
+    PruneCheckpoints(options.output_dir, options.keep_checkpoints);
+    summary.last_checkpoint = CheckpointBase(options.output_dir, step) + ".ckpt";
+    log.Flush();
+  };
+
+  Timer run_timer;
+  double elapsed = state.elapsed;
+  double recent = 0;  // exponential mean of the step time, for the ETA
+  int64_t step = state.step;
+  double last_loss = 0;
+  const int64_t stop_at =
+      options.run_steps > 0 ? std::min(options.steps, state.step + options.run_steps) : options.steps;
+  while (step < stop_at) {
+    Timer step_timer;
+    const int64_t epoch = step / steps_per_epoch, in_epoch = step % steps_per_epoch;
+    const std::vector<int64_t> perm = Rng::For(options.seed, 0x65706f6368ULL, static_cast<uint64_t>(epoch))
+                                          .Permutation(task->train_size());
+    std::vector<int64_t> indices;
+    for (int b = 0; b < options.batch_size; ++b) indices.push_back(perm[(in_epoch * options.batch_size + b) % perm.size()]);
+    const double lr = ScheduledLearningRate(schedule, options.lr_schedule, step, steps_per_epoch);
+    optimizer.set_lr(lr);
+
+    task->SetTrainMode();
+    StepOutput out = task->Forward(indices, options.seed, step);
+    optimizer.ZeroGrad();
+    out.loss.backward();
+    const double grad_norm = ClipGradNorm(optimizer.parameters(), options.clip_norm);
+    const double loss = out.loss.item<double>();
+    if (!std::isfinite(loss) || !std::isfinite(grad_norm)) {
+      LOG_WARNING << "step " << step + 1 << ": non-finite loss " << loss << " or gradient norm " << grad_norm
+                  << ": update skipped";
+    } else {
+      optimizer.Step();
+    }
+    ++step;
+    last_loss = loss;
+    const double seconds = step_timer.ElapsedSeconds();
+    elapsed += seconds;
+    recent = recent == 0 ? seconds : 0.9 * recent + 0.1 * seconds;
+    log.Add(StepRecord{step, loss, out.metric, lr, grad_norm, seconds, elapsed});
+    if (step % options.log_every == 0 || step == options.steps) {
+      LOG_INFO << "step " << step << "/" << options.steps << " loss " << Fixed(loss, 4) << " " << task->metric_name()
+               << " " << Fixed(out.metric, 4) << " lr " << std::setprecision(3) << lr << " |g| "
+               << Fixed(grad_norm, 2) << " " << Fixed(seconds, 1) << " s/step, ETA "
+               << FormatDuration(recent * static_cast<double>(options.steps - step));
+    }
+    const bool stop = g_stop_signal.load() != 0;
+    const bool val_now = options.val_every > 0 && step % options.val_every == 0;
+    if (val_now) validate(step);
+    if (step % options.checkpoint_every == 0 || step == stop_at || stop) {
+      if (step == options.steps && options.val_every > 0 && !val_now) validate(step);
+      checkpoint(step, elapsed);
+    }
+    if (stop) {
+      LOG_WARNING << "signal " << g_stop_signal.load() << " received: stopped after step " << step
+                  << " with a checkpoint";
+      summary.interrupted = true;
+      break;
+    }
+  }
+  if (summary.last_checkpoint.empty() && step > state.step) checkpoint(step, elapsed);
+  log.Flush();
+  std::signal(SIGINT, old_int);
+  std::signal(SIGTERM, old_term);
+  summary.last_step = step;
+  summary.seconds = run_timer.ElapsedSeconds();
+  summary.last_loss = last_loss;
+  const int64_t done = step - state.step;
+  summary.steps_per_hour = done > 0 ? 3600.0 * done / std::max(summary.seconds, 1e-9) : 0.0;
+  LOG_INFO << "Trained " << done << " steps in " << FormatDuration(summary.seconds) << " ("
+           << Fixed(summary.steps_per_hour, 1) << " steps/hour); last checkpoint " << summary.last_checkpoint;
+  return summary;
+}
+
+}  // namespace igev::training

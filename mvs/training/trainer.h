@@ -1,0 +1,99 @@
+// The C++ trainer of IGEV-MVS and IGEV-Stereo (igev_train): the authors' losses, AdamW, one-cycle LR,
+// gradient clipping and augmentations (../shared/docs/igev_reference.md section 9), checkpoints in
+// the authors' format with exact resume, validation, CSV logs and a curve plot. torch-free header.
+//
+// Output folder layout:
+//   checkpoints/step_{N:07d}.ckpt      weights after N optimiser steps: torch.save({'model':
+//                                      {'module.' + name: tensor}}), what train_mvs.py /
+//                                      train_stereo.py write and evaluate_*.py load (fp32)
+//   checkpoints/step_{N:07d}.optim.pt  AdamW state ({name}.exp_avg / .exp_avg_sq / .step), plain dict
+//   checkpoints/step_{N:07d}.json      step, seed, elapsed seconds, options: written last, so a
+//                                      checkpoint counts only once its .json exists
+//   log.csv, val.csv, curves.png       see train_log.h
+// Exact resume: every random draw of step N depends only on (seed, N) (random.h), the LR on N, and
+// the optimiser state is saved, so a run resumed from step N continues as the uninterrupted run
+// would (same numbers up to the nondeterminism of the kernels, none on CPU at a fixed thread count).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "mvs/training/schedule.h"
+
+namespace igev::training {
+
+enum class TrainKind { kMvs, kStereo };
+
+struct TrainOptions {
+  TrainKind kind = TrainKind::kMvs;
+  std::string data_dir;        // MVS: DTU training layout; stereo: Scene Flow / KITTI / Middlebury root
+  std::string output_dir;
+  std::string val_data_dir;    // held-out set (same layout); "" = no validation
+  std::string resume;          // a checkpoint (.ckpt, with its .optim.pt/.json), "auto" = the latest
+                               // in output_dir if any, "" = fresh start
+  std::string init_weights;    // start from these weights (any checkpoint in the authors' format)
+                               // with a fresh optimiser; ignored when resuming
+  int64_t steps = 1000;        // optimiser steps in total (train_stereo.py --num_steps 200000); with
+                               // schedule_steps = 0 it also sets the LR schedule's length, so keep it
+                               // unchanged when resuming (or pin schedule_steps)
+  int64_t run_steps = 0;       // stop this invocation after this many steps (0 = run to `steps`),
+                               // with a checkpoint: training in chunks on the same schedule
+  int batch_size = 2;          // train_mvs.py 6, train_stereo.py 8 (on several GPUs)
+  int crop_height = 0;         // MVS: 0 = full images (train_mvs.py 512x640); stereo: 0 = 320
+  int crop_width = 0;          // stereo: 0 = 736
+  int iterations = 22;         // GRU iterations in training (train_*.py 22)
+  double lr = 2e-4;            // max LR of the one-cycle schedule
+  double weight_decay = 1e-5;
+  double eps = 1e-8;
+  double clip_norm = 1.0;
+  LrScheduleMode lr_schedule = LrScheduleMode::kPerStep;  // see schedule.h (train_mvs.py: per epoch)
+  int64_t schedule_steps = 0;  // OneCycle total_steps; 0 = steps + 100 (the authors' + 100)
+  int checkpoint_every = 100;  // steps between checkpoints (one is also written at the end)
+  int keep_checkpoints = 3;    // most recent checkpoints kept (0 = all)
+  int val_every = 500;         // steps between validations (and one at the end); 0 = never
+  int val_samples = 8;         // held-out samples per validation, evenly spaced over the set
+  int val_iterations = 32;     // GRU iterations at validation (evaluate_*.py 32)
+  std::string device = "cpu";  // cpu | cuda | cuda:N
+  int threads = 0;             // intra-op threads (0 = all cores)
+  bool bf16 = false;           // bfloat16 autocast of the network's forward; CUDA only (LibTorch 1.13
+                               // has no bfloat16 CPU backward of ReLU6)
+  uint64_t seed = 666;         // train_stereo.py: torch.manual_seed(666)
+  int log_every = 1;           // steps between progress lines
+  // MVS data (DtuTrainOptions).
+  int num_views = 5;
+  double intrinsics_scale = 4.0;
+  std::string list_file;
+  std::vector<int> lights;     // DTU light indices to train on (empty = all present)
+  bool robust = true;
+  bool color_jitter = true;
+  // Stereo data.
+  std::string stereo_dataset = "sceneflow";  // sceneflow | kitti | middlebury
+  bool freeze_bn = true;       // train_stereo.py: model.module.freeze_bn() (BatchNorm2d eval)
+  int max_disp = 192;
+
+  void Check() const;
+};
+
+struct TrainSummary {
+  int64_t first_step = 0;      // steps already done when this run started (resume)
+  int64_t last_step = 0;       // steps done when it stopped
+  double seconds = 0;          // wall time of this run's steps
+  double steps_per_hour = 0;
+  double last_loss = 0;
+  std::string last_checkpoint;
+  bool interrupted = false;    // stopped by SIGINT / SIGTERM (a checkpoint was written)
+};
+
+// Runs (or resumes) training; throws igev::Error / igev::DataError on bad options or data.
+TrainSummary RunTraining(const TrainOptions& options);
+
+// Converts a checkpoint in the authors' format to another one with floating tensors stored as
+// float16 where that is exact enough (|x| <= 65504; others stay float32), for shipping. Loading
+// converts back to float32 exactly (every float16 is a float32).
+void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16);
+
+// The latest complete checkpoint (one with its .json) under output_dir/checkpoints, or "".
+std::string FindLatestCheckpoint(const std::string& output_dir);
+
+}  // namespace igev::training

@@ -1,0 +1,171 @@
+// The trainer on a tiny synthetic DTU-layout set (igev_synthetic): a few steps on a fixed sample
+// reduce the loss, a checkpoint written by the trainer loads back strictly and bit-exactly (and its
+// fp16 export loads exactly as float16-rounded values), and a run resumed from a checkpoint
+// reproduces the uninterrupted run's next step (weights and optimiser state bit-identical).
+#include <torch/torch.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "io/base/file_util.h"
+#include "io/synthetic/datasets.h"
+#include "mvs/igev_mvs.h"
+#include "mvs/training/optimizer.h"
+#include "mvs/training/train_task.h"
+#include "mvs/training/trainer.h"
+#include "stereo/core/runtime.h"
+#include "stereo/core/state_dict.h"
+#include "tests/testing.h"
+
+namespace igev::training {
+namespace {
+
+// 2 scans x 5 views at 128x96, one light (rendered once per test binary).
+const std::string& TinyMvsSet() {
+  static const std::string dir = [] {
+    const std::string d = testing::CreateTestDir("tiny_mvs");
+    synthetic::MvsSetOptions o;
+    o.output_dir = d;
+    o.num_scenes = 2;
+    o.num_views = 5;
+    o.width = 128;
+    o.height = 96;
+    o.num_lights = 1;
+    o.seed = 11;
+    o.render.num_threads = 2;
+    synthetic::GenerateMvsSet(o);
+    return d;
+  }();
+  return dir;
+}
+
+TrainOptions TinyOptions(const std::string& out) {
+  TrainOptions o;
+  o.kind = TrainKind::kMvs;
+  o.data_dir = TinyMvsSet();
+  o.output_dir = out;
+  o.steps = 3;
+  o.batch_size = 1;
+  o.iterations = 2;
+  o.num_views = 3;
+  o.checkpoint_every = 1;
+  o.keep_checkpoints = 0;
+  o.val_every = 0;
+  o.threads = 2;
+  o.seed = 5;
+  return o;
+}
+
+std::map<std::string, torch::Tensor> AsMap(const core::NamedTorchTensors& tensors) {
+  std::map<std::string, torch::Tensor> m;
+  for (const auto& [n, t] : tensors) m[n] = t;
+  return m;
+}
+
+core::NamedTorchTensors AsNamed(const std::map<std::string, torch::Tensor>& m) {
+  return core::NamedTorchTensors(m.begin(), m.end());
+}
+
+void ExpectBitEqual(const core::NamedTorchTensors& a, const core::NamedTorchTensors& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  const auto mb = AsMap(b);
+  for (const auto& [name, t] : a) {
+    ASSERT_TRUE(mb.count(name)) << what << ": " << name << " missing";
+    EXPECT_TRUE(torch::equal(t, mb.at(name))) << what << ": " << name << " differs";
+  }
+}
+
+TEST(Trainer, StepsOnAFixedSampleReduceTheLoss) {
+  core::SetNumThreads(2);
+  torch::manual_seed(0);
+  TrainOptions o = TinyOptions(testing::CreateTestDir("fixed_sample"));
+  o.robust = false;
+  o.color_jitter = false;
+  std::unique_ptr<TrainTask> task = MakeMvsTask(o, torch::kCPU);
+  AdamWOptions adam;
+  adam.lr = 5e-4;
+  AdamW optimizer(UniqueNamedParameters(task->net()), adam);
+  std::vector<double> losses;
+  for (int step = 0; step < 6; ++step) {
+    task->SetTrainMode();
+    StepOutput out = task->Forward({0}, o.seed, step);
+    optimizer.ZeroGrad();
+    out.loss.backward();
+    ClipGradNorm(optimizer.parameters(), 1.0);
+    optimizer.Step();
+    losses.push_back(out.loss.item<double>());
+  }
+  EXPECT_LT(losses.back(), 0.8 * losses.front()) << "loss " << losses.front() << " -> " << losses.back();
+}
+
+TEST(Trainer, CheckpointLoadsBackStrictlyAndBitExactly) {
+  const std::string out = testing::CreateTestDir("ckpt");
+  TrainOptions o = TinyOptions(out);
+  o.steps = 1;
+  const TrainSummary s = RunTraining(o);
+  ASSERT_EQ(s.last_step, 1);
+  const std::string ckpt = FindLatestCheckpoint(out);
+  ASSERT_EQ(ckpt, JoinPath(out, "checkpoints/step_0000001.ckpt"));
+  ASSERT_TRUE(FileExists(JoinPath(out, "log.csv")));
+  ASSERT_TRUE(FileExists(JoinPath(out, "curves.png")));
+  const core::NamedTorchTensors file = core::LoadCheckpoint(ckpt, "module.");
+  mvs::IGEVMVS net;
+  core::LoadStateDictStrict(*net, file, ckpt);
+  ExpectBitEqual(core::ModuleStateDict(*net), file, "reloaded module");
+  // Every key carries the authors' 'module.' prefix.
+  for (const auto& [name, t] : core::LoadCheckpoint(ckpt, "")) EXPECT_EQ(name.rfind("module.", 0), 0u) << name;
+  // Training changed the weights away from a fresh initialisation with the same seed.
+  torch::manual_seed(o.seed);
+  mvs::IGEVMVS fresh;
+  EXPECT_FALSE(torch::equal(fresh->conv_hidden_1->weight, net->conv_hidden_1->weight));
+  // fp16 export: loads strictly, every float tensor equals the float16 rounding of the original.
+  const std::string half = JoinPath(out, "half.ckpt");
+  ExportCheckpoint(ckpt, half, /*fp16=*/true);
+  mvs::IGEVMVS net16;
+  core::LoadStateDictStrict(*net16, core::LoadCheckpoint(half, "module."), half);
+  const auto m16 = AsMap(core::ModuleStateDict(*net16));
+  for (const auto& [name, t] : file) {
+    const torch::Tensor expected = t.is_floating_point() ? t.to(torch::kFloat16).to(t.scalar_type()) : t;
+    EXPECT_TRUE(torch::equal(m16.at(name), expected)) << name;
+  }
+  EXPECT_LT(std::filesystem::file_size(half), std::filesystem::file_size(ckpt) * 0.55);
+}
+
+TEST(Trainer, ResumeReproducesTheNextStep) {
+  const std::string straight = testing::CreateTestDir("straight");
+  const std::string resumed = testing::CreateTestDir("resumed");
+  TrainOptions a = TinyOptions(straight);
+  a.steps = 3;
+  RunTraining(a);
+  TrainOptions b = TinyOptions(resumed);
+  b.steps = 3;  // the same schedule; this invocation stops after 2 steps
+  b.run_steps = 2;
+  RunTraining(b);
+  b.run_steps = 0;
+  b.resume = "auto";
+  const TrainSummary s = RunTraining(b);
+  EXPECT_EQ(s.first_step, 2);
+  EXPECT_EQ(s.last_step, 3);
+  const std::string ca = JoinPath(straight, "checkpoints/step_0000003"), cb = JoinPath(resumed, "checkpoints/step_0000003");
+  ExpectBitEqual(core::LoadCheckpoint(ca + ".ckpt", ""), core::LoadCheckpoint(cb + ".ckpt", ""), "weights at step 3");
+  ExpectBitEqual(AsNamed(core::LoadTensorFile(ca + ".optim.pt")), AsNamed(core::LoadTensorFile(cb + ".optim.pt")),
+                 "optimizer state at step 3");
+  // The logs agree on the resumed step's loss, and hold each step once.
+  auto last_line = [](const std::string& path, int* rows) {
+    std::ifstream in(path);
+    std::string line, last;
+    *rows = 0;
+    while (std::getline(in, line)) last = line, ++*rows;
+    return last;
+  };
+  int ra = 0, rb = 0;
+  EXPECT_EQ(last_line(JoinPath(straight, "log.csv"), &ra).substr(0, 20),
+            last_line(JoinPath(resumed, "log.csv"), &rb).substr(0, 20));
+  EXPECT_EQ(ra, 4);
+  EXPECT_EQ(rb, 4);
+}
+
+}  // namespace
+}  // namespace igev::training
