@@ -113,7 +113,7 @@ for t in "${TARGETS[@]}"; do
   if [ "$rc" != 0 ]; then
     failed=1
     artifact=$(grep -o "Test unit written to [^ ]*" "$log" | tail -1 | awk '{print $5}')
-    kind=$(grep -oE 'ERROR: (AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|libFuzzer): [a-z-]+' "$log" |
+    kind=$(grep -oE 'ERROR: (AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|libFuzzer): [a-z-]+( signal)?' "$log" |
       head -1 | sed 's/ERROR: //')
     [ -z "$kind" ] && kind=$(grep -m1 -oE 'runtime error: .*|FUZZ_CHECK failed.*|round trip rejected.*|terminate called.*' "$log" || true)
     result="CRASH (rc $rc) ${kind:-see log}: ${artifact:-no artifact} ; log $log"
