@@ -19,6 +19,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <ctime>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -29,6 +30,7 @@
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
+#include "io/base/progress.h"
 #include "stereo/core/cpu_allocator.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
@@ -111,6 +113,10 @@ int main(int argc, char** argv) {
                "LibTorch's default CPU allocator instead of the core's caching one (stereo/core/cpu_allocator.h)");
   app.add_option("--json", json_path, "Also write the results as JSON here");
   app.add_option("--profile", profile_path, "Write a LibTorch profiler trace of one run of the first configuration");
+  bool probe = false;
+  app.add_flag("--probe", probe,
+               "First time the largest GRU convolution alone (256->384 channels, 3x3, channels-last, the 1/4 grid of "
+               "960x544) and print its GFLOP/s: the machine's current ceiling for the update block");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto sizes = ParseSizes(sizes_text);
@@ -130,6 +136,22 @@ int main(int argc, char** argv) {
     net->eval();
     net->set_timing(true);
     torch::InferenceMode inference;
+    if (probe) {
+      const torch::Tensor x = torch::randn({1, 256, 136, 240}).contiguous(torch::MemoryFormat::ChannelsLast);
+      const torch::Tensor wt = torch::randn({384, 256, 3, 3}).contiguous(torch::MemoryFormat::ChannelsLast);
+      const double gflop = 2.0 * 136 * 240 * 384 * 256 * 9 / 1e9;
+      torch::nn::functional::conv2d(x, wt, torch::nn::functional::Conv2dFuncOptions().padding(1));
+      std::vector<double> wall, cpu;
+      for (int i = 0; i < 5; ++i) {
+        Timer t;
+        const double c0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
+        torch::nn::functional::conv2d(x, wt, torch::nn::functional::Conv2dFuncOptions().padding(1));
+        wall.push_back(t.ElapsedSeconds());
+        cpu.push_back(static_cast<double>(std::clock()) / CLOCKS_PER_SEC - c0);
+      }
+      LOG_INFO << "probe conv " << gflop << " GFLOP: median " << gflop / Median(wall) << " GFLOP/s wall, "
+               << gflop / Median(cpu) * num_threads << " GFLOP/s per " << num_threads << " busy threads (from CPU time)";
+    }
     LOG_INFO << "bench_stereo: " << num_threads << " threads, " << (reference ? "reference" : "optimised")
              << " paths, oneDNN " << (at::hasMKLDNN() ? "available" : "absent") << ", "
              << (system_allocator ? "system" : "caching") << " CPU allocator";

@@ -1,10 +1,12 @@
 // igev_train: trains IGEV-MVS or IGEV-Stereo in C++ (mvs/training/trainer.h), and exports
 // checkpoints for shipping.
 //
-//   igev_train mvs --data synth_mvs --out runs/mvs --val-data synth_mvs_val --steps 20000 \
+//   igev_train mvs --data synth_mvs --out runs/mvs --val-data synth_mvs_val --steps 20000
 //       --batch 2 --crop 256x320 --iters 8 --checkpoint-every 50 --val-every 500 --threads 2
 //   igev_train mvs ... --resume auto        # continue from the latest checkpoint in --out
 //   igev_train stereo --data synth_stereo --out runs/stereo --crop 160x320 --iters 6
+//   igev_train mvs --eval --init-weights data/models/igev_mvs.ckpt --data synth_mvs_val --val-data synth_mvs_val
+//       --val-samples 0 --val-iters 32     # held-out figures of a model
 //   igev_train export --in runs/mvs/checkpoints/step_0020000.ckpt --out data/models/igev_mvs.ckpt --fp16
 // Checkpoints are in the authors' format ({'model': {'module.' + name: tensor}}): their Python
 // evaluate_mvs.py / evaluate_stereo.py loads them. SIGINT / SIGTERM stop after the current step with
@@ -55,6 +57,8 @@ void AddTrainOptions(CLI::App* cmd, igev::training::TrainOptions* o, std::string
   cmd->add_flag("--bf16", o->bf16, "bfloat16 autocast of the forward pass");
   cmd->add_option("--seed", o->seed, "random seed (data order, augmentation, initial weights)");
   cmd->add_option("--log-every", o->log_every, "steps between progress lines");
+  cmd->add_flag("--eval", o->eval_only,
+                "no training: evaluate --init-weights (or --resume) on --val-data (--val-samples, 0 = all)");
 }
 
 }  // namespace
@@ -100,6 +104,11 @@ int main(int argc, char** argv) {
     ParseCrop(is_mvs ? mvs_crop : stereo_crop, &o.crop_height, &o.crop_width);
     o.lr_schedule = ParseLrScheduleMode(is_mvs ? mvs_schedule : stereo_schedule);
     const TrainSummary s = RunTraining(o);
+    if (o.eval_only) {
+      std::cout << s.val_a_name << " " << s.val_a << "\n" << s.val_b_name << " " << s.val_b << "\nsamples "
+                << s.val_count << "\n";
+      return EXIT_SUCCESS;
+    }
     std::cout << "steps " << s.first_step << " -> " << s.last_step << ", " << s.steps_per_hour
               << " steps/hour, last loss " << s.last_loss << ", checkpoint " << s.last_checkpoint << "\n";
   } catch (const igev::DataError& e) {

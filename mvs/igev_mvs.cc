@@ -103,7 +103,9 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   const int64_t padded_h = (height + 31) / 32 * 32, padded_w = (width + 31) / 32 * 32;
   const auto device = conv_hidden_1->weight.device();
   const auto fmt2d = options_.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
-  const auto fmt3d = options_.channels_last ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous;
+  // 3-D volumes stay NCDHW: LibTorch 1.13's oneDNN 3-D convolutions are faster in it than in
+  // channels-last-3d here (measured 2.6x on the hourglass's stride-2 convolution).
+  const auto fmt3d = torch::MemoryFormat::Contiguous;
   auto cl = [&](const torch::Tensor& x) { return x.contiguous(x.dim() == 5 ? fmt3d : fmt2d); };
   using Clock = std::chrono::steady_clock;
   auto cpu_now = []() {

@@ -66,7 +66,8 @@ struct IGEVMVSOptions {
   int depth_chunk = 0;
   // Keep every iteration's upsampled prediction even in test mode (costs one upsampling each).
   bool keep_all_iterations = false;
-  // Run the convolutions in channels-last memory format (oneDNN is ~2.5x faster on CPU with it).
+  // Run the 2-D convolutions in channels-last memory format (oneDNN's fast path on CPU; 3-D
+  // volumes stay NCDHW, which is faster for LibTorch 1.13's 3-D convolutions).
   bool channels_last = true;
   // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
   bool fused_gru = true;

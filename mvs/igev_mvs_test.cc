@@ -11,6 +11,7 @@
 
 #include "io/base/check.h"
 #include "mvs/igev_mvs.h"
+#include "stereo/core/cpu_allocator.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
 #include "tests/testing.h"
@@ -54,6 +55,7 @@ class IGEVMVSParity : public ::testing::Test {
  protected:
   void SetUp() override {
     core::SetNumThreads();
+    core::EnableCachingCpuAllocator();
     worst_ratio = 0.0;
     worst_name.clear();
   }

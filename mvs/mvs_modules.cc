@@ -249,10 +249,10 @@ CorrBlock1DCostVolume::CorrBlock1DCostVolume(const torch::Tensor& init_corr, con
   auto pool = [](const torch::Tensor& v) {
     return F::avg_pool1d(v.unsqueeze(1), F::AvgPool1dFuncOptions(2).stride(2)).squeeze(1);
   };
-  corr_pyramid_.push_back(flat(corr));
-  init_corr_pyramid_.push_back(flat(init_corr));
-  corr_pyramid_.push_back(pool(corr_pyramid_[0]));
-  init_corr_pyramid_.push_back(pool(init_corr_pyramid_[0]));
+  corr_pyramid_.push_back(flat(corr).contiguous());
+  init_corr_pyramid_.push_back(flat(init_corr).contiguous());
+  corr_pyramid_.push_back(pool(corr_pyramid_[0]).contiguous());
+  init_corr_pyramid_.push_back(pool(init_corr_pyramid_[0]).contiguous());
   offsets_ = torch::linspace(-radius, radius, 2 * radius + 1, corr.options().dtype(torch::kFloat32)).view({1, 2 * radius + 1});
 }
 
@@ -262,6 +262,9 @@ torch::Tensor CorrBlock1DCostVolume::operator()(const torch::Tensor& disp) const
       << "lookup disp must be (B,1,h,w) matching the volume, got " << disp.sizes();
   const int64_t n = batch_ * height_ * width_;
   const torch::Tensor flat_disp = disp.detach().permute({0, 2, 3, 1}).reshape({n, 1}).to(torch::kFloat32);
+  const bool needs_grad = torch::GradMode::is_enabled() &&
+                          (corr_pyramid_[0].requires_grad() || init_corr_pyramid_[0].requires_grad());
+  if (!needs_grad && flat_disp.device().is_cpu()) return LookupCpu(flat_disp.contiguous());
   std::vector<torch::Tensor> out;
   for (size_t i = 0; i < corr_pyramid_.size(); ++i) {
     const torch::Tensor positions = flat_disp / static_cast<double>(1 << i) + offsets_;
@@ -269,6 +272,50 @@ torch::Tensor CorrBlock1DCostVolume::operator()(const torch::Tensor& disp) const
     out.push_back(core::LinearLookup1D(init_corr_pyramid_[i], positions));
   }
   return torch::cat(out, 1).view({batch_, height_, width_, -1}).permute({0, 3, 1, 2});
+}
+
+torch::Tensor CorrBlock1DCostVolume::LookupCpu(const torch::Tensor& flat_disp) const {
+  torch::NoGradGuard no_grad;
+  const int64_t n = flat_disp.size(0), taps = 2 * radius_ + 1, levels = static_cast<int64_t>(corr_pyramid_.size());
+  const int64_t channels = 2 * levels * taps;
+  torch::Tensor out = torch::empty({n, channels}, flat_disp.options());
+  std::vector<const float*> volumes;
+  std::vector<int64_t> lengths;
+  for (int64_t i = 0; i < levels; ++i) {
+    // Order per level: Cg then C0 (see the class comment).
+    volumes.push_back(corr_pyramid_[i].data_ptr<float>());
+    volumes.push_back(init_corr_pyramid_[i].data_ptr<float>());
+    lengths.push_back(corr_pyramid_[i].size(1));
+  }
+  const float* disp_ptr = flat_disp.data_ptr<float>();
+  float* out_ptr = out.data_ptr<float>();
+  const int64_t radius = radius_;
+  at::parallel_for(0, n, 256, [&](int64_t begin, int64_t end) {
+    for (int64_t p = begin; p < end; ++p) {
+      float* o = out_ptr + p * channels;
+      for (int64_t i = 0; i < levels; ++i) {
+        const int64_t length = lengths[i];
+        const float centre = disp_ptr[p] / static_cast<float>(1 << i);
+        for (int64_t v = 0; v < 2; ++v) {
+          const float* row = volumes[2 * i + v] + p * length;
+          for (int64_t k = -radius; k <= radius; ++k) {
+            // Same arithmetic as LinearLookup1D: floor, weights, zeros outside [0, L−1].
+            const float pos = centre + static_cast<float>(k);
+            float value = 0.f;
+            if (pos > -1.f && pos < static_cast<float>(length)) {
+              const float p0 = std::floor(pos);
+              const int64_t i0 = static_cast<int64_t>(p0);
+              const float w1 = pos - p0, w0 = 1.f - w1;
+              if (i0 >= 0) value += row[i0] * w0;
+              if (i0 + 1 < length) value += row[i0 + 1] * w1;
+            }
+            *o++ = value;
+          }
+        }
+      }
+    }
+  });
+  return out.view({batch_, height_, width_, channels}).permute({0, 3, 1, 2});
 }
 
 }  // namespace igev::mvs

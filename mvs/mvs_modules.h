@@ -76,7 +76,8 @@ TORCH_MODULE(PixelViewWeight);
 // the depth axis (level 1 = average of pairs). Lookup(disp (B,1,h,w), index units 0..D−1) samples,
 // at each level i ∈ {0, 1}, positions disp/2^i + k for k = −r..r with linear interpolation (zeros
 // outside), in the order [Cg l0, C0 l0, Cg l1, C0 l1] → (B, 4·(2r+1), h, w) float32 (channels-last
-// strides). Differentiable with respect to the volumes, not disp.
+// strides). Differentiable with respect to the volumes, not disp; without autograd on CPU a direct
+// loop does the same arithmetic.
 class CorrBlock1DCostVolume {
  public:
   // init_corr, corr: (B, 1, D, h, w). num_levels is fixed at 2 as in the Python code.
@@ -84,6 +85,9 @@ class CorrBlock1DCostVolume {
   torch::Tensor operator()(const torch::Tensor& disp) const;
 
  private:
+  // The same lookup as a direct CPU loop (no autograd): flat_disp (B·h·w, 1) contiguous float32.
+  torch::Tensor LookupCpu(const torch::Tensor& flat_disp) const;
+
   int64_t radius_;
   int64_t batch_, height_, width_;
   std::vector<torch::Tensor> corr_pyramid_;       // (B·h·w, D/2^i)

@@ -133,6 +133,22 @@ TEST(CorrBlock, LookupOrderAndLevels) {
   EXPECT_NEAR(out[0][9 + 2][1][2].item<float>(), 50.f, 1e-4);  // C0: 0.5 · 100
 }
 
+TEST(CorrBlock, DirectLoopEqualsDifferentiablePath) {
+  const torch::Tensor c0 = torch::randn({2, 1, 64, 5, 7});
+  const torch::Tensor cg = torch::randn({2, 1, 64, 5, 7}).requires_grad_(true);
+  const CorrBlock1DCostVolume block(c0, cg, 4);
+  const torch::Tensor disp = torch::rand({2, 1, 5, 7}) * 80 - 8;  // some taps fall outside
+  const torch::Tensor out = block(disp);  // autograd on and a volume needs grad: the gather path
+  torch::Tensor fast;
+  {
+    torch::NoGradGuard no_grad;  // the direct loop
+    fast = block(disp);
+  }
+  EXPECT_LT(MaxAbsDiff(fast, out.detach()), 1e-6);
+  out.sum().backward();
+  EXPECT_GT(cg.grad().abs().sum().item<float>(), 0.f);
+}
+
 TEST(IGEVMVS, DepthConversionsRoundTrip) {
   const torch::Tensor dmin = torch::tensor({425.f, 1.2f}), dmax = torch::tensor({935.f, 3.5f});
   const torch::Tensor index = torch::rand({2, 1, 4, 5});

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <cstring>
+#include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -129,8 +130,17 @@ StereoMatcher::StereoMatcher(const StereoMatcherOptions& options) : impl_(std::m
   } catch (const DataError&) {
     throw;
   } catch (const Error& e) {
-    // The strict-load report already starts with the file name.
-    throw DataError(weights, std::string("not an IGEV-Stereo checkpoint: ") + e.what());
+    // The strict-load report starts with the file name and lists every bad key: keep the head.
+    std::string report = e.what();
+    if (report.rfind(weights + ": ", 0) == 0) report = report.substr(weights.size() + 2);
+    std::istringstream lines(report);
+    std::string line, shortened;
+    int n = 0;
+    while (std::getline(lines, line)) {
+      if (n++ < 12) shortened += (n > 1 ? "\n" : "") + line;
+    }
+    if (n > 12) shortened += "\n  ... (" + std::to_string(n - 12) + " more lines)";
+    throw DataError(weights, "not an IGEV-Stereo checkpoint: " + shortened);
   } catch (const c10::Error& e) {
     THROW_DATA_ERROR(weights) << "cannot load checkpoint: " << e.what_without_backtrace();
   }

@@ -12,6 +12,7 @@
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
 #include "io/base/progress.h"
+#include "io/depth_io.h"
 #include "io/image_io.h"
 #include "io/mvsnet_io.h"
 #include "mvs/igev_mvs.h"
@@ -76,6 +77,7 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
   LOG_INFO << "IGEV-MVS: weights " << options.weights << ", " << options.iterations << " iterations, "
            << options.num_views << " views, device " << options.device << ", " << threads << " threads";
 
+  RemoveStaleTemporaries(out_dir);
   io::WritePairFile(JoinPath(out_dir, "pair.txt"), scene.Pairs());
 
   std::vector<ViewDepthResult> results;
@@ -89,6 +91,18 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
     const ViewOutputPaths paths = MakeViewOutputPaths(out_dir, ref.name);
     if (!options.overwrite && FileExists(paths.depth_pfm)) {
       result.status = "skipped (exists)";
+      // The statistics of the earlier run, from its files, so that a resumed run's summary says
+      // the same as an uninterrupted one (the confidence map is written before the depth map).
+      try {
+        const cv::Mat depth = io::ReadPfm(paths.depth_pfm);
+        const cv::Mat in_range = (depth >= problem.depth_min * 0.999) & (depth <= problem.depth_max * 1.001);
+        result.valid_fraction = cv::countNonZero(in_range) / static_cast<double>(depth.total());
+        result.width = depth.cols;
+        result.height = depth.rows;
+        if (FileExists(paths.confidence_pfm)) result.mean_confidence = cv::mean(io::ReadPfm(paths.confidence_pfm))[0];
+      } catch (const DataError& e) {
+        LOG_WARNING << "view " << ref.name << ": cannot read its existing outputs (" << e.what() << ")";
+      }
       results.push_back(result);
       progress.Skip(ref.name, "outputs exist; --overwrite recomputes");
       continue;

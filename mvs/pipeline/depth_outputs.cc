@@ -2,12 +2,16 @@
 
 #include <Eigen/Geometry>
 
+#include <signal.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <filesystem>
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
+#include "io/base/logging.h"
 #include "io/depth_io.h"
 #include "io/image_io.h"
 #include "io/mvsnet_io.h"
@@ -21,6 +25,31 @@ std::string ViewStem(const std::string& image_name) {
   if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) stem = stem.substr(0, dot);
   std::replace(stem.begin(), stem.end(), '/', '_');
   return stem;
+}
+
+int RemoveStaleTemporaries(const std::string& out_dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(out_dir, ec)) return 0;
+  int removed = 0;
+  for (fs::recursive_directory_iterator it(out_dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    const std::string name = it->path().filename().string();
+    const size_t tmp = name.find(".tmp.");
+    if (tmp == std::string::npos) continue;
+    const std::string rest = name.substr(tmp + 5);  // "<pid>.<n><ext>"
+    const size_t dot = rest.find('.');
+    if (dot == 0 || dot == std::string::npos || rest.find_first_not_of("0123456789") != dot) continue;
+    const long pid = std::stol(rest.substr(0, dot));
+    if (pid <= 0 || (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH)) {
+      std::error_code remove_ec;
+      if (fs::remove(it->path(), remove_ec)) {
+        LOG_INFO << "Removed " << it->path().string() << ", left by an interrupted run";
+        ++removed;
+      }
+    }
+  }
+  return removed;
 }
 
 ViewOutputPaths MakeViewOutputPaths(const std::string& out_dir, const std::string& image_name) {

@@ -33,6 +33,11 @@ ViewOutputPaths MakeViewOutputPaths(const std::string& out_dir, const std::strin
 // more than `max_relative_jump` get (0, 0, 0).
 cv::Mat NormalsFromDepth(const cv::Mat& depth, const Eigen::Matrix3d& K, double max_relative_jump = 0.05);
 
+// Removes the temporaries ("<stem>.tmp.<pid>.<n><ext>", io/base/file_util.h) that a killed run left
+// anywhere under `out_dir`, when their process no longer exists (a live writer's are kept). Returns
+// how many were removed. Called when a run starts, so a resumed workspace ends without leftovers.
+int RemoveStaleTemporaries(const std::string& out_dir);
+
 // Writes every output of one view (see the file comment). `K` is for the depth map's resolution.
 void WriteViewOutputs(const ViewOutputPaths& paths, const cv::Mat& depth, const cv::Mat& confidence,
                       const Eigen::Matrix3d& K, const Eigen::Matrix4d& world_to_cam, double depth_min,

@@ -25,6 +25,7 @@ bool ReadPfmSize(const std::string& path, int* width, int* height) {
 
 fusion::FusionInput BuildFusionInputFromOutputs(const MvsScene& scene, const std::string& out_dir,
                                                 bool use_confidence) {
+  RemoveStaleTemporaries(out_dir);  // fused.ply, masks and summaries of a killed fusion
   fusion::FusionInput input;
   std::vector<std::vector<int>> sources(scene.views.size());
   for (const MvsProblem& p : scene.problems) {

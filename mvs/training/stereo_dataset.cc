@@ -8,6 +8,7 @@
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
+#include "io/base/logging.h"
 #include "io/depth_io.h"
 #include "io/image_io.h"
 
@@ -155,6 +156,7 @@ StereoDataset::StereoDataset(const StereoDatasetOptions& options) : options_(opt
   options_.Check();
   const std::string& root = options_.root;
   if (!DirExists(root)) THROW_DATA_ERROR(root) << "stereo data folder does not exist";
+  int skipped = 0;
   if (options_.kind == "sceneflow") {
     const std::string frames = "frames_" + options_.pass;
     for (const auto& e : fs::recursive_directory_iterator(root, fs::directory_options::follow_directory_symlink)) {
@@ -166,8 +168,14 @@ StereoDataset::StereoDataset(const StereoDatasetOptions& options) : options_(opt
       std::string disp = p;
       disp.replace(fpos + 1, frames.size(), "disparity");
       disp = disp.substr(0, disp.size() - 4) + ".pfm";
+      const std::string right = Replace(p, "/left/", "/right/");
+      // A frame still being written (or half copied) lacks its right image or disparity: skip it.
+      if (!FileExists(right) || !FileExists(disp)) {
+        ++skipped;
+        continue;
+      }
       left_.push_back(p);
-      right_.push_back(Replace(p, "/left/", "/right/"));
+      right_.push_back(right);
       disparity_.push_back(disp);
     }
   } else if (options_.kind == "kitti") {
@@ -196,6 +204,9 @@ StereoDataset::StereoDataset(const StereoDatasetOptions& options) : options_(opt
       right_.push_back((dir / "im1.png").string());
       disparity_.push_back((dir / "disp0GT.pfm").string());
     }
+  }
+  if (skipped > 0) {
+    LOG_WARNING << root << ": skipped " << skipped << " frames without a right image or disparity";
   }
   // Directory iteration order is unspecified: sort all three lists together by the left path.
   std::vector<size_t> order(left_.size());

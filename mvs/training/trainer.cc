@@ -126,7 +126,8 @@ std::string Fixed(double v, int digits) {
 
 void TrainOptions::Check() const {
   THROW_CHECK(!data_dir.empty()) << "TrainOptions.data_dir is empty";
-  THROW_CHECK(!output_dir.empty()) << "TrainOptions.output_dir is empty";
+  THROW_CHECK(eval_only || !output_dir.empty()) << "TrainOptions.output_dir is empty";
+  THROW_CHECK(!eval_only || !val_data_dir.empty()) << "TrainOptions: evaluation needs val_data_dir";
   THROW_CHECK_GE(steps, 1) << "TrainOptions.steps";
   THROW_CHECK_GE(batch_size, 1) << "TrainOptions.batch_size";
   THROW_CHECK_GE(iterations, 1) << "TrainOptions.iterations";
@@ -198,7 +199,9 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
   std::string resume = options.resume;
   if (resume == "auto") {
     resume = FindLatestCheckpoint(options.output_dir);
-    if (resume.empty()) LOG_INFO << "No checkpoint in " << options.output_dir << ": starting fresh";
+    if (resume.empty()) {
+      LOG_INFO << "No checkpoint in " << options.output_dir << ": starting fresh";
+    }
   }
   AdamWOptions adam;
   adam.lr = options.lr;
@@ -243,8 +246,23 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
            << LrScheduleModeName(options.lr_schedule) << ", total " << cycle.total_steps << "), threads " << threads
            << ", device " << options.device << (options.bf16 ? ", bf16 autocast" : "");
 
-  TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_a_name(), task->val_b_name());
   TrainSummary summary;
+  summary.val_a_name = task->val_a_name();
+  summary.val_b_name = task->val_b_name();
+  if (options.eval_only) {
+    Timer timer;
+    const ValFigures v = task->Validate(options.val_samples, options.val_iterations);
+    summary.val_a = v.a;
+    summary.val_b = v.b;
+    summary.val_count = v.samples;
+    summary.first_step = summary.last_step = state.step;
+    summary.seconds = timer.ElapsedSeconds();
+    LOG_INFO << "evaluation on " << options.val_data_dir << ": " << task->val_a_name() << " " << Fixed(v.a, 5) << ", "
+             << task->val_b_name() << " " << Fixed(v.b, 4) << " (" << v.samples << " samples, "
+             << options.val_iterations << " iterations, " << FormatDuration(summary.seconds) << ")";
+    return summary;
+  }
+  TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_a_name(), task->val_b_name());
   summary.first_step = summary.last_step = state.step;
   g_stop_signal.store(0);
   auto old_int = std::signal(SIGINT, HandleStopSignal);
@@ -255,6 +273,9 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
     Timer timer;
     const ValFigures v = task->Validate(options.val_samples, options.val_iterations);
     log.Add(ValRecord{step, v.a, v.b, timer.ElapsedSeconds()});
+    summary.val_a = v.a;
+    summary.val_b = v.b;
+    summary.val_count = v.samples;
     LOG_INFO << "validation at step " << step << ": " << task->val_a_name() << " " << Fixed(v.a, 5) << ", "
              << task->val_b_name() << " " << Fixed(v.b, 4) << " (" << v.samples << " samples, "
              << FormatDuration(timer.ElapsedSeconds()) << ")";

@@ -60,6 +60,8 @@ struct TrainOptions {
                                // has no bfloat16 CPU backward of ReLU6)
   uint64_t seed = 666;         // train_stereo.py: torch.manual_seed(666)
   int log_every = 1;           // steps between progress lines
+  bool eval_only = false;      // no training: evaluate the weights (init_weights, or resume) on
+                               // val_data_dir (val_samples, 0 = all) and return the figures
   // MVS data (DtuTrainOptions).
   int num_views = 5;
   double intrinsics_scale = 4.0;
@@ -83,6 +85,10 @@ struct TrainSummary {
   double last_loss = 0;
   std::string last_checkpoint;
   bool interrupted = false;    // stopped by SIGINT / SIGTERM (a checkpoint was written)
+  // The last validation's figures (MVS: abs_rel, within_1pct; stereo: epe, bad3_pct), if any.
+  double val_a = 0, val_b = 0;
+  int val_count = 0;
+  std::string val_a_name, val_b_name;
 };
 
 // Runs (or resumes) training; throws igev::Error / igev::DataError on bad options or data.

@@ -2,6 +2,7 @@
 
 #include <c10/core/Allocator.h>
 #include <c10/core/CPUAllocator.h>
+#include <malloc.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -153,8 +154,14 @@ void EnableCachingCpuAllocator(int64_t cache_limit_bytes) {
   CachingCpuAllocator& allocator = CachingCpuAllocator::Get();
   allocator.set_limit(cache_limit_bytes > 0 ? cache_limit_bytes : DefaultLimit());
   static std::once_flag once;
-  // Priority above the default CPU allocator's (0).
-  std::call_once(once, [&] { c10::SetCPUAllocator(&allocator, /*priority=*/10); });
+  std::call_once(once, [&] {
+    // Priority above the default CPU allocator's (0).
+    c10::SetCPUAllocator(&allocator, /*priority=*/10);
+    // oneDNN's per-call scratchpads and the small tensors come from malloc: keep glibc from
+    // returning freed memory to the system (and page-faulting it back in on the next call).
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  });
 }
 
 void ReleaseCachedCpuMemory() { CachingCpuAllocator::Get().Release(); }

@@ -7,7 +7,8 @@
 // buffer. This allocator maps large blocks 2 MiB-aligned with transparent huge pages requested
 // (one fault per 2 MiB: touching a fresh 52 MB block then takes 4 ms instead of 180 ms), and keeps
 // a bounded set of freed blocks (best fit, at most 1/8 wasted) to hand out again without faults
-// or zero-filling. Peak memory grows by at most the cache bound.
+// or zero-filling. Peak memory grows by at most the cache bound. It also raises glibc's mmap and
+// trim thresholds (mallopt) so that oneDNN's per-call scratchpads are reused rather than faulted in.
 //
 // It is process-wide (c10::SetCPUAllocator) and opt-in: programs that run the networks on CPU
 // should call EnableCachingCpuAllocator() once at start-up, next to SetNumThreads(). Tensors

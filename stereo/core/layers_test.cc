@@ -72,8 +72,13 @@ TEST(Submodule, InstanceNormMatchesLibTorch) {
   const torch::Tensor x = torch::randn({2, 5, 7, 9}) * 3 + 1;
   const torch::Tensor expected = torch::instance_norm(x, {}, {}, {}, {}, true, 0.1, 1e-5, false);
   EXPECT_LT(MaxAbsDiff(InstanceNorm_(x.clone()), expected), 1e-5);
-  torch::NoGradGuard no_grad;  // the in-place path, on a channels-last input
+  torch::NoGradGuard no_grad;  // the in-place kernels, channels-last and NCHW
   EXPECT_LT(MaxAbsDiff(InstanceNorm_(x.contiguous(torch::MemoryFormat::ChannelsLast)), expected), 1e-5);
+  EXPECT_LT(MaxAbsDiff(InstanceNorm_(x.clone()), expected), 1e-5);
+  const torch::Tensor v = torch::randn({1, 3, 4, 6, 5}) + 10;  // 3-D, large mean
+  const torch::Tensor v_expected = torch::instance_norm(v, {}, {}, {}, {}, true, 0.1, 1e-5, false);
+  EXPECT_LT(MaxAbsDiff(InstanceNorm_(v.contiguous(torch::MemoryFormat::ChannelsLast3d)), v_expected), 1e-4);
+  EXPECT_LT(MaxAbsDiff(InstanceNorm_(v.clone()), v_expected), 1e-4);
 }
 
 TEST(Submodule, BasicConvAlwaysRegistersItsNorm) {

@@ -1,5 +1,10 @@
 #include "stereo/core/submodule.h"
 
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <cmath>
+
 #include "io/base/check.h"
 
 namespace igev::core {
@@ -83,12 +88,93 @@ BasicConvINImpl::BasicConvINImpl(const BasicConvOptions& options) : options_(opt
   MakeConv(this, options_, conv2d_, conv3d_, deconv2d_, deconv3d_);
 }
 
+namespace {
+
+// In-place instance norm of float32 CPU data laid out as `batch` blocks of `pixels` × `channels`
+// (channels innermost: channels-last) or `channels` × `pixels` (NCHW), in double precision with
+// two passes (mean, then squared deviations), so it is as accurate as nn.InstanceNorm.
+void InstanceNormKernel(float* data, int64_t batch, int64_t channels, int64_t pixels, bool channels_last, double eps) {
+  if (!channels_last) {
+    at::parallel_for(0, batch * channels, 1, [&](int64_t begin, int64_t end) {
+      for (int64_t row = begin; row < end; ++row) {
+        float* x = data + row * pixels;
+        double sum = 0;
+        for (int64_t i = 0; i < pixels; ++i) sum += x[i];
+        const double mean = sum / static_cast<double>(pixels);
+        double sq = 0;
+        for (int64_t i = 0; i < pixels; ++i) {
+          const double d = x[i] - mean;
+          sq += d * d;
+        }
+        const float inv = static_cast<float>(1.0 / std::sqrt(sq / static_cast<double>(pixels) + eps));
+        const float m = static_cast<float>(mean);
+        for (int64_t i = 0; i < pixels; ++i) x[i] = (x[i] - m) * inv;
+      }
+    });
+    return;
+  }
+  // Channels-last: per sample, fixed pixel chunks (deterministic for any thread count) with
+  // per-chunk channel sums, combined in order.
+  constexpr int64_t kChunks = 32;
+  for (int64_t b = 0; b < batch; ++b) {
+    float* base = data + b * pixels * channels;
+    const int64_t chunk = (pixels + kChunks - 1) / kChunks;
+    std::vector<double> partial(kChunks * channels, 0.0);
+    auto chunk_sums = [&](auto&& term) {
+      std::fill(partial.begin(), partial.end(), 0.0);
+      at::parallel_for(0, kChunks, 1, [&](int64_t begin, int64_t end) {
+        for (int64_t k = begin; k < end; ++k) {
+          double* acc = partial.data() + k * channels;
+          const int64_t p_end = std::min(pixels, (k + 1) * chunk);
+          for (int64_t p = k * chunk; p < p_end; ++p) {
+            const float* x = base + p * channels;
+            for (int64_t ch = 0; ch < channels; ++ch) acc[ch] += term(x[ch], ch);
+          }
+        }
+      });
+      std::vector<double> total(channels, 0.0);
+      for (int64_t k = 0; k < kChunks; ++k) {
+        for (int64_t ch = 0; ch < channels; ++ch) total[ch] += partial[k * channels + ch];
+      }
+      return total;
+    };
+    std::vector<double> mean = chunk_sums([](float v, int64_t) { return static_cast<double>(v); });
+    for (double& m : mean) m /= static_cast<double>(pixels);
+    const std::vector<double> sq = chunk_sums([&](float v, int64_t ch) {
+      const double d = v - mean[ch];
+      return d * d;
+    });
+    std::vector<float> m(channels), inv(channels);
+    for (int64_t ch = 0; ch < channels; ++ch) {
+      m[ch] = static_cast<float>(mean[ch]);
+      inv[ch] = static_cast<float>(1.0 / std::sqrt(sq[ch] / static_cast<double>(pixels) + eps));
+    }
+    at::parallel_for(0, pixels, 1024, [&](int64_t begin, int64_t end) {
+      for (int64_t p = begin; p < end; ++p) {
+        float* x = base + p * channels;
+        for (int64_t ch = 0; ch < channels; ++ch) x[ch] = (x[ch] - m[ch]) * inv[ch];
+      }
+    });
+  }
+}
+
+}  // namespace
+
 torch::Tensor InstanceNorm_(torch::Tensor x, double eps) {
   // Statistics over all non-(batch, channel) axes; biased variance like nn.InstanceNorm.
+  THROW_CHECK_GE(x.dim(), 3) << "instance norm needs (B,C,...)";
+  if (InPlaceAllowed() && x.device().is_cpu() && x.scalar_type() == torch::kFloat32) {
+    const int64_t batch = x.size(0), channels = x.size(1), pixels = x.numel() / std::max<int64_t>(1, batch * channels);
+    const auto cl = x.dim() == 4 ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::ChannelsLast3d;
+    const bool is_cl = (x.dim() == 4 || x.dim() == 5) && x.is_contiguous(cl) && !x.is_contiguous();
+    if (is_cl || x.is_contiguous()) {
+      InstanceNormKernel(x.data_ptr<float>(), batch, channels, pixels, is_cl, eps);
+      return x;
+    }
+  }
   std::vector<int64_t> dims;
   for (int64_t d = 2; d < x.dim(); ++d) dims.push_back(d);
   const auto [var, mean] = torch::var_mean(x, dims, /*unbiased=*/false, /*keepdim=*/true);
-  if (InPlaceAllowed()) return x.sub_(mean).mul_(torch::rsqrt(var + eps));
   return (x - mean) * torch::rsqrt(var + eps);
 }
 
@@ -147,8 +233,9 @@ FeatureAttImpl::FeatureAttImpl(int64_t cv_chan, int64_t feat_chan) {
 
 torch::Tensor FeatureAttImpl::forward(const torch::Tensor& cv, const torch::Tensor& feat) {
   torch::Tensor att = feat_att->forward(feat).unsqueeze(2);
-  if (InPlaceAllowed()) return cv * att.sigmoid_();
-  return torch::sigmoid(att) * cv;
+  // Keep the volume's memory format (the gate comes from a channels-last 2-D map).
+  const torch::Tensor out = InPlaceAllowed() ? cv * att.sigmoid_() : torch::sigmoid(att) * cv;
+  return out.contiguous(cv.suggest_memory_format());
 }
 
 HourglassImpl::HourglassImpl(int64_t c, int64_t out_channels, std::vector<int64_t> f) {
