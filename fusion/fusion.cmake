@@ -8,6 +8,7 @@ igev_add_library(NAME igev_fusion
     point_normals.h point_normals.cc
     fusion.h fusion.cc fusion_io.cc
     meshing.h meshing.cc
+    cloud_render.h cloud_render.cc
   PUBLIC_LINK_LIBS igev_io igev_base Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE_LINK_LIBS Open3D::Open3D nlohmann_json::nlohmann_json)
 # The dynamic filter reproduces numpy's float32 arithmetic exactly (consistency.cc): no FMA contraction.
@@ -21,5 +22,7 @@ igev_add_test(NAME fusion_fusion_test CTEST_NAME fusion/fusion_test SRCS fusion_
   LINK_LIBS igev_fusion nlohmann_json::nlohmann_json)
 igev_add_test(NAME fusion_fusion_dtu_test CTEST_NAME fusion/fusion_dtu_test SRCS fusion_dtu_test.cc
   LINK_LIBS igev_fusion LABELS data)
+igev_add_test(NAME fusion_cloud_render_test CTEST_NAME fusion/cloud_render_test SRCS cloud_render_test.cc
+  LINK_LIBS igev_fusion)
 igev_add_test(NAME fusion_meshing_test CTEST_NAME fusion/meshing_test SRCS meshing_test.cc
   LINK_LIBS igev_fusion)

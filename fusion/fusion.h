@@ -158,7 +158,8 @@ FusionResult FuseDepthMaps(const FusionInput& input, const FusionOptions& option
 void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summary, const FusionOptions& options);
 
 // Fuses and writes <output_dir>/fused.ply (or `ply_path` if given; binary PLY with x y z, normals,
-// RGB), <output_dir>/mask/ and <output_dir>/fusion_summary.json.
+// RGB), <output_dir>/mask/, <output_dir>/fusion_summary.json and <output_dir>/fused_preview.png
+// (fusion/cloud_render.h; skipped with a warning if it cannot be rendered).
 FusionSummary RunFusion(const FusionInput& input, const FusionOptions& options, const std::string& output_dir,
                         const std::string& ply_path = "");
 

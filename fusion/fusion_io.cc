@@ -1,8 +1,10 @@
-// JSON summary and the file-writing entry point of fusion (fusion.h).
+// JSON summary and the file-writing entry point of fusion (fusion.h): fused.ply, mask/,
+// fusion_summary.json and fused_preview.png (the cloud seen from up to three input cameras).
 #include <cmath>
 
 #include <nlohmann/json.hpp>
 
+#include "fusion/cloud_render.h"
 #include "fusion/fusion.h"
 #include "io/base/check.h"
 #include "io/base/file_util.h"
@@ -72,6 +74,16 @@ FusionSummary RunFusion(const FusionInput& input, const FusionOptions& options, 
   WriteFusionSummaryJson(JoinPath(output_dir, "fusion_summary.json"), result.summary, options);
   LOG_INFO << "Wrote " << ply << " (" << result.cloud.size() << " points) and "
            << JoinPath(output_dir, "fusion_summary.json");
+  // A picture of the cloud from a few input cameras; a failure here loses nothing else.
+  const std::string preview = JoinPath(output_dir, "fused_preview.png");
+  try {
+    if (result.cloud.size() > 0) {
+      WriteCloudPreview(preview, result.cloud, input.views);
+      LOG_INFO << "Wrote " << preview;
+    }
+  } catch (const Error& e) {
+    LOG_WARNING << "no preview " << preview << ": " << e.what();
+  }
   return result.summary;
 }
 
