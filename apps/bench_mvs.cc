@@ -2,6 +2,8 @@
 //
 //   bench_mvs [--sizes 5x512x640,5x1152x1600] [--iters 32] [--repeats 3] [--warmup 1]
 //             [--threads 0] [--weights W] [--reference] [--json out.json]
+//             [--case case.pt]
+//             [--bf16] [--adaptive T [--adaptive-min 4]]
 //
 // For every size (views × height × width): median wall time of the whole forward (test mode,
 // inference mode, float32, batch 1) and of each stage (features, cost volume, regularisation,
@@ -10,7 +12,15 @@
 // /proc/self/clear_refs). Process CPU seconds (all threads) are reported beside the wall times:
 // on a machine shared with other jobs they show the work done, which wall time does not. --reference runs the paths that follow the Python ops one to one
 // (NCHW, grid_sample warping of the whole volume, unfused GRU) to show what the speed-ups buy.
-// The inputs are random images and a DTU-like rig (depth 425–935, 5 views on a 120-unit arc).
+// The inputs are random images and a DTU-like rig (depth 425–935, 5 views on a 120-unit arc), or
+// given inputs: --case reads a fixture file (imgs, proj_level_2, depth_min, depth_max as in
+// ../shared/fixtures/igev_mvs/case_a.pt).
+//
+// Opt-in modes (--bf16, --adaptive T): the table then compares the mode with the float32
+// full-iteration network on the same inputs and weights: median times of both, the iterations
+// the mode ran, and max / mean |difference| of the final depth (scene units) and of the final
+// index in depth samples (normalised index × (D − 1)). Random weights and random images make the
+// convergence of --adaptive meaningless: use trained --weights and real views for that.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <torch/torch.h>
@@ -20,6 +30,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -116,6 +127,49 @@ torch::Tensor SyntheticProjections(int views, int height, int width) {
   return mvs::QuarterResolutionProjection(intrinsics, torch::stack(extrinsics).unsqueeze(0));
 }
 
+// One benchmark input: (1,V,3,H,W) images in [-1, 1], level-2 projections, depth range.
+struct Input {
+  std::string name;
+  torch::Tensor images, proj, depth_min, depth_max;
+};
+
+Input SyntheticInput(const Size& size) {
+  Input in;
+  in.name = std::to_string(size.views) + "x" + std::to_string(size.height) + "x" + std::to_string(size.width);
+  in.images = torch::rand({1, size.views, 3, size.height, size.width}) * 2 - 1;
+  in.proj = SyntheticProjections(size.views, size.height, size.width);
+  in.depth_min = torch::tensor({425.f});
+  in.depth_max = torch::tensor({935.f});
+  return in;
+}
+
+Input CaseInput(const std::string& path) {
+  const std::map<std::string, torch::Tensor> fx = core::LoadTensorFile(path);
+  for (const char* key : {"imgs", "proj_level_2", "depth_min", "depth_max"}) {
+    if (!fx.count(key)) THROW_DATA_ERROR(path) << "no tensor '" << key << "' (expected a fixture case file)";
+  }
+  Input in;
+  in.images = fx.at("imgs").to(torch::kFloat32);
+  if (in.images.dim() != 5 || in.images.size(0) != 1) THROW_DATA_ERROR(path) << "imgs must be (1,V,3,H,W), got " << in.images.sizes();
+  in.proj = fx.at("proj_level_2");
+  in.depth_min = fx.at("depth_min").reshape({1});
+  in.depth_max = fx.at("depth_max").reshape({1});
+  in.name = std::to_string(in.images.size(1)) + "x" + std::to_string(in.images.size(3)) + "x" +
+            std::to_string(in.images.size(4)) + " (case)";
+  return in;
+}
+
+// Median over `repeats` timed forwards of `net` (after `warmup` untimed ones); the last output.
+mvs::IGEVMVSOutput TimeRuns(mvs::IGEVMVS& net, const Input& in, int warmup, int repeats, std::vector<double>* times) {
+  for (int i = 0; i < warmup; ++i) net->forward(in.images, in.proj, in.depth_min, in.depth_max);
+  mvs::IGEVMVSOutput out;
+  for (int r = 0; r < repeats; ++r) {
+    out = net->forward(in.images, in.proj, in.depth_min, in.depth_max);
+    times->push_back(net->timings().total);
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -133,10 +187,21 @@ int main(int argc, char** argv) {
   app.add_flag("--reference", reference, "Python-like paths: NCHW, grid_sample warping, unfused GRU");
   app.add_flag("--system-allocator", system_allocator, "Keep LibTorch's default CPU allocator (no block caching)");
   app.add_option("--json", json_path, "Also write the results as JSON here");
+  std::string case_path;
+  int adaptive_min = 4;
+  double adaptive = 0.0;
+  bool bf16 = false;
+  app.add_option("--case", case_path, "Inputs from a fixture case file (imgs, proj_level_2, depth_min, depth_max)");
+  app.add_flag("--bf16", bf16, "Compare bfloat16 inference (IGEVMVSOptions.bf16) with float32");
+  app.add_option("--adaptive", adaptive,
+                 "Compare adaptive iterations (stop when the mean |update| < T depth samples) with the full count")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--adaptive-min", adaptive_min, "--adaptive: iterations always run")->check(CLI::Range(1, 1000));
   CLI11_PARSE(app, argc, argv);
   try {
     const std::vector<Size> sizes = ParseSizes(sizes_text);
     const int num_threads = core::SetNumThreads(threads);
+    nlohmann::json report = nlohmann::json::array();
     if (!system_allocator) core::EnableCachingCpuAllocator();
     torch::manual_seed(0);
     mvs::IGEVMVSOptions options;
@@ -151,16 +216,87 @@ int main(int argc, char** argv) {
     net->eval();
     net->set_timing(true);
     torch::InferenceMode inference;
+    // Built after the network so that the random images are those of earlier versions (same seed).
+    std::vector<Input> inputs;
+    if (!case_path.empty()) {
+      inputs.push_back(CaseInput(case_path));
+    } else {
+      for (const Size& size : sizes) inputs.push_back(SyntheticInput(size));
+    }
+    if (bf16 || adaptive > 0) {
+      // The mode's network: the same options and the same weights (copied: also random ones).
+      mvs::IGEVMVSOptions mode_options = options;
+      mode_options.bf16 = bf16;
+      mode_options.adaptive_threshold = adaptive;
+      mode_options.adaptive_min_iterations = adaptive_min;
+      mvs::IGEVMVS mode_net(mode_options);
+      {
+        const auto src = net->named_parameters(), src_b = net->named_buffers();
+        for (auto& p : mode_net->named_parameters()) p.value().copy_(src[p.key()]);
+        for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
+      }
+      mode_net->eval();
+      mode_net->set_timing(true);
+      const std::string mode = std::string(bf16 ? "bf16" : "fp32") +
+                               (adaptive > 0 ? " adaptive " + std::to_string(adaptive) : std::string());
+      LOG_INFO << "bench_mvs: " << num_threads << " threads, mode '" << mode << "' against float32 with " << iters
+               << " iterations, " << (weights.empty() ? "random weights" : "weights " + weights);
+      std::ostringstream table;
+      table << "| input | mode | iters run | mode s | fp32 s | speed-up | depth max | depth mean | index max (samples) | "
+               "index mean (samples) |\n|---|---|---|---|---|---|---|---|---|---|\n";
+      for (const Input& in : inputs) {
+        std::vector<double> mode_times, ref_times;
+        const mvs::IGEVMVSOutput mode_out = TimeRuns(mode_net, in, warmup, repeats, &mode_times);
+        const mvs::IGEVMVSOutput ref_out = TimeRuns(net, in, warmup, repeats, &ref_times);
+        const torch::Tensor dd = (mode_out.depth - ref_out.depth).abs();
+        const double samples = options.num_samples - 1;
+        const torch::Tensor di = (mode_out.index - ref_out.index).abs() * samples;
+        const double depth_max = dd.max().item<double>(), depth_mean = dd.mean().item<double>();
+        const double index_max = di.max().item<double>(), index_mean = di.mean().item<double>();
+        char line[512];
+        std::snprintf(line, sizeof(line), "| %s | %s | %d/%d | %.2f | %.2f | %.2f | %.4g | %.4g | %.4g | %.4g |\n",
+                      in.name.c_str(), mode.c_str(), mode_out.iterations_run, iters, Median(mode_times),
+                      Median(ref_times), Median(ref_times) / Median(mode_times), depth_max, depth_mean, index_max,
+                      index_mean);
+        table << line;
+        LOG_INFO << in.name << ": mode runs " << nlohmann::json(mode_times).dump() << " s, fp32 runs "
+                 << nlohmann::json(ref_times).dump() << " s, last mean update " << mode_out.last_mean_update
+                 << " samples";
+        report.push_back({{"input", in.name},
+                          {"mode", mode},
+                          {"bf16", bf16},
+                          {"adaptive_threshold", adaptive},
+                          {"adaptive_min_iterations", adaptive_min},
+                          {"iterations", iters},
+                          {"iterations_run", mode_out.iterations_run},
+                          {"threads", num_threads},
+                          {"mode_s", Median(mode_times)},
+                          {"mode_runs_s", mode_times},
+                          {"fp32_s", Median(ref_times)},
+                          {"fp32_runs_s", ref_times},
+                          {"depth_max_abs_diff", depth_max},
+                          {"depth_mean_abs_diff", depth_mean},
+                          {"index_max_abs_diff_samples", index_max},
+                          {"index_mean_abs_diff_samples", index_mean},
+                          {"weights", weights.empty() ? "random" : weights}});
+      }
+      std::cout << table.str() << std::flush;
+      if (!json_path.empty()) {
+        WriteFileAtomically(json_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; }, /*binary=*/false);
+      }
+      return EXIT_SUCCESS;
+    }
     LOG_INFO << "bench_mvs: " << num_threads << " threads, " << (reference ? "reference" : "optimised")
              << " paths, " << (system_allocator ? "system" : "caching") << " CPU allocator, oneDNN " << (at::hasMKLDNN() ? "available" : "absent");
-    nlohmann::json report = nlohmann::json::array();
     std::ostringstream table;
     table << "| views x H x W | iters | total s | features | cost volume | regularisation | GRU iteration | "
              "upsampling | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|\n";
-    for (const Size& size : sizes) {
-      const torch::Tensor images = torch::rand({1, size.views, 3, size.height, size.width}) * 2 - 1;
-      const torch::Tensor proj = SyntheticProjections(size.views, size.height, size.width);
-      const torch::Tensor depth_min = torch::tensor({425.f}), depth_max = torch::tensor({935.f});
+    for (const Input& in : inputs) {
+      const torch::Tensor& images = in.images;
+      const torch::Tensor& proj = in.proj;
+      const torch::Tensor& depth_min = in.depth_min;
+      const torch::Tensor& depth_max = in.depth_max;
+      const Size size{static_cast<int>(images.size(1)), static_cast<int>(images.size(3)), static_cast<int>(images.size(4))};
       net->set_iterations(1);
       for (int i = 0; i < warmup; ++i) net->forward(images, proj, depth_min, depth_max);
       net->set_iterations(iters);

@@ -2,6 +2,7 @@
 //
 //   bench_stereo [--sizes 960x544,1248x384] [--iters 32,16] [--repeats 3] [--warmup 1]
 //                [--threads 0] [--weights W] [--reference] [--json out.json]
+//                [--case case.pt] [--bf16] [--adaptive T [--adaptive-min 4]]
 //
 // For every size × iteration count: median wall time of the whole forward (test mode, inference
 // mode, float32) and of each stage (features, cost volume, aggregation, context, geometry
@@ -12,7 +13,13 @@
 // take with the cores to itself. --reference runs the code paths that follow the Python ops one
 // to one (no channels-last, unfused GRU, tensor-op volumes) to show what the speed-ups buy.
 // --profile FILE records one extra run of the first configuration with the LibTorch profiler
-// (chrome://tracing JSON, one event per ATen op).
+// (chrome://tracing JSON, one event per ATen op). --case takes the pair (left, right in 0..255)
+// from a fixture file such as ../shared/fixtures/igev_stereo/case_a.pt instead of random images.
+//
+// Opt-in modes (--bf16, --adaptive T): the table then compares the mode with the float32
+// full-iteration network on the same inputs and weights: median times of both, the iterations
+// the mode ran, and max / mean |difference| of the final disparity in pixels. Random weights and
+// random images make the convergence of --adaptive meaningless: say so when reporting them.
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <torch/csrc/autograd/profiler_legacy.h>
@@ -23,6 +30,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -92,6 +100,18 @@ std::vector<int> ParseInts(const std::string& text) {
   return out;
 }
 
+// Median over `repeats` timed forwards (after `warmup` untimed ones); the last output.
+stereo::IGEVStereoOutput TimeRuns(stereo::IGEVStereo& net, const torch::Tensor& left, const torch::Tensor& right,
+                                  int warmup, int repeats, std::vector<double>* times) {
+  for (int i = 0; i < warmup; ++i) net->forward(left, right);
+  stereo::IGEVStereoOutput out;
+  for (int r = 0; r < repeats; ++r) {
+    out = net->forward(left, right);
+    times->push_back(net->timings().total);
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,6 +137,16 @@ int main(int argc, char** argv) {
   app.add_flag("--probe", probe,
                "First time the largest GRU convolution alone (256->384 channels, 3x3, channels-last, the 1/4 grid of "
                "960x544) and print its GFLOP/s: the machine's current ceiling for the update block");
+  std::string case_path;
+  bool bf16 = false;
+  double adaptive = 0.0;
+  int adaptive_min = 4;
+  app.add_option("--case", case_path, "Take the pair from a fixture case file (left, right in 0..255)");
+  app.add_flag("--bf16", bf16, "Compare bfloat16 inference (IGEVStereoOptions.bf16) with float32");
+  app.add_option("--adaptive", adaptive,
+                 "Compare adaptive iterations (stop when the mean |update| < T px) with the full count")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--adaptive-min", adaptive_min, "--adaptive: iterations always run")->check(CLI::Range(1, 1000));
   CLI11_PARSE(app, argc, argv);
   try {
     const auto sizes = ParseSizes(sizes_text);
@@ -136,6 +166,88 @@ int main(int argc, char** argv) {
     net->eval();
     net->set_timing(true);
     torch::InferenceMode inference;
+    // The pairs: random images of the sizes (built here, after the network, as before), or the case's.
+    struct Pair {
+      std::string name;
+      int width = 0, height = 0;
+      torch::Tensor left, right;  // undefined: random images of width × height, drawn when used
+    };
+    std::vector<Pair> pairs;
+    if (!case_path.empty()) {
+      const std::map<std::string, torch::Tensor> fx = core::LoadTensorFile(case_path);
+      if (!fx.count("left") || !fx.count("right")) THROW_DATA_ERROR(case_path) << "no 'left'/'right' tensors";
+      const torch::Tensor l = fx.at("left").to(torch::kFloat32), r = fx.at("right").to(torch::kFloat32);
+      pairs.push_back({std::to_string(l.size(3)) + "x" + std::to_string(l.size(2)) + " (case)",
+                       static_cast<int>(l.size(3)), static_cast<int>(l.size(2)), l, r});
+    }
+    if (bf16 || adaptive > 0) {
+      if (pairs.empty()) {
+        for (const auto& [w, h] : sizes) {
+          const torch::Tensor left = torch::rand({1, 3, h, w}) * 255;
+          pairs.push_back({std::to_string(w) + "x" + std::to_string(h), w, h, left, torch::roll(left, {-8}, {3})});
+        }
+      }
+      stereo::IGEVStereoOptions mode_options = options;
+      mode_options.bf16 = bf16;
+      mode_options.adaptive_threshold = adaptive;
+      mode_options.adaptive_min_iterations = adaptive_min;
+      stereo::IGEVStereo mode_net(mode_options);
+      {
+        // The same weights (random ones too).
+        const auto src = net->named_parameters(), src_b = net->named_buffers();
+        for (auto& p : mode_net->named_parameters()) p.value().copy_(src[p.key()]);
+        for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
+      }
+      mode_net->eval();
+      mode_net->set_timing(true);
+      const std::string mode = std::string(bf16 ? "bf16" : "fp32") +
+                               (adaptive > 0 ? " adaptive " + std::to_string(adaptive) : std::string());
+      LOG_INFO << "bench_stereo: " << num_threads << " threads, mode '" << mode << "' against float32, "
+               << (weights.empty() ? "random weights" : "weights " + weights);
+      std::ostringstream modes;
+      modes << "| input | mode | iters run | mode s | fp32 s | speed-up | disparity max px | disparity mean px |\n"
+               "|---|---|---|---|---|---|---|---|\n";
+      nlohmann::json mode_report = nlohmann::json::array();
+      for (const Pair& pair : pairs) {
+        for (int iters : iters_list) {
+          net->set_iterations(iters);
+          mode_net->set_iterations(iters);
+          std::vector<double> mode_times, ref_times;
+          const stereo::IGEVStereoOutput mode_out = TimeRuns(mode_net, pair.left, pair.right, warmup, repeats, &mode_times);
+          const stereo::IGEVStereoOutput ref_out = TimeRuns(net, pair.left, pair.right, warmup, repeats, &ref_times);
+          const torch::Tensor diff = (mode_out.disparity - ref_out.disparity).abs();
+          const double max_diff = diff.max().item<double>(), mean_diff = diff.mean().item<double>();
+          char line[512];
+          std::snprintf(line, sizeof(line), "| %s | %s | %d/%d | %.2f | %.2f | %.2f | %.4g | %.4g |\n", pair.name.c_str(),
+                        mode.c_str(), mode_out.iterations_run, iters, Median(mode_times), Median(ref_times),
+                        Median(ref_times) / Median(mode_times), max_diff, mean_diff);
+          modes << line;
+          LOG_INFO << pair.name << " iters " << iters << ": mode runs " << nlohmann::json(mode_times).dump()
+                   << " s, fp32 runs " << nlohmann::json(ref_times).dump() << " s, last mean update "
+                   << mode_out.last_mean_update << " px";
+          mode_report.push_back({{"input", pair.name},
+                                 {"mode", mode},
+                                 {"bf16", bf16},
+                                 {"adaptive_threshold", adaptive},
+                                 {"adaptive_min_iterations", adaptive_min},
+                                 {"iterations", iters},
+                                 {"iterations_run", mode_out.iterations_run},
+                                 {"threads", num_threads},
+                                 {"mode_s", Median(mode_times)},
+                                 {"mode_runs_s", mode_times},
+                                 {"fp32_s", Median(ref_times)},
+                                 {"fp32_runs_s", ref_times},
+                                 {"disparity_max_abs_diff_px", max_diff},
+                                 {"disparity_mean_abs_diff_px", mean_diff},
+                                 {"weights", weights.empty() ? "random" : weights}});
+        }
+      }
+      std::cout << modes.str() << std::flush;
+      if (!json_path.empty()) {
+        WriteFileAtomically(json_path, [&](std::ostream& out) { out << mode_report.dump(2) << "\n"; }, /*binary=*/false);
+      }
+      return EXIT_SUCCESS;
+    }
     if (probe) {
       const torch::Tensor x = torch::randn({1, 256, 136, 240}).contiguous(torch::MemoryFormat::ChannelsLast);
       const torch::Tensor wt = torch::randn({384, 256, 3, 3}).contiguous(torch::MemoryFormat::ChannelsLast);
@@ -159,9 +271,14 @@ int main(int argc, char** argv) {
     std::ostringstream table;
     table << "| size (WxH) | iters | total s | CPU s / threads | features | cost vol | aggregation | context | geo vol | "
              "lookup/it | update/it | upsample | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& [w, h] : sizes) {
-      const torch::Tensor left = torch::rand({1, 3, h, w}) * 255;
-      const torch::Tensor right = torch::roll(left, {-8}, {3});
+    if (pairs.empty()) {
+      for (const auto& [w, h] : sizes) pairs.push_back({std::to_string(w) + "x" + std::to_string(h), w, h, {}, {}});
+    }
+    for (const Pair& pair : pairs) {
+      // Random pairs are drawn here, in the loop, as before (the same numbers for the same seed).
+      const torch::Tensor left = pair.left.defined() ? pair.left : torch::rand({1, 3, pair.height, pair.width}) * 255;
+      const torch::Tensor right = pair.right.defined() ? pair.right : torch::roll(left, {-8}, {3});
+      const int w = static_cast<int>(left.size(3)), h = static_cast<int>(left.size(2));
       for (int i = 0; i < warmup; ++i) {
         net->set_iterations(1);
         net->forward(left, right);

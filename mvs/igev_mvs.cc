@@ -1,5 +1,6 @@
 #include "mvs/igev_mvs.h"
 
+#include <ATen/autocast_mode.h>
 #include <time.h>
 
 #include <chrono>
@@ -17,6 +18,8 @@ void IGEVMVSOptions::Check() const {
                                                          << num_samples;
   THROW_CHECK_GE(depth_chunk, 0) << "IGEVMVSOptions.depth_chunk";
   THROW_CHECK_GE(confidence_radius, 0) << "IGEVMVSOptions.confidence_radius";
+  THROW_CHECK_GE(adaptive_threshold, 0.0) << "IGEVMVSOptions.adaptive_threshold";
+  THROW_CHECK_GE(adaptive_min_iterations, 1) << "IGEVMVSOptions.adaptive_min_iterations";
 }
 
 namespace {
@@ -33,6 +36,45 @@ nn::Sequential Stem(int64_t in, int64_t out, int64_t stride) {
 
 // L2 normalisation over channels with no epsilon (the Python code: x / torch.norm(x, 2, 1, True)).
 torch::Tensor L2Normalize(const torch::Tensor& x) { return x / x.norm(2, {1}, true); }
+
+// bfloat16 results of the autocast stages back to float32 (a no-op on float32 tensors, so the
+// default path is untouched).
+torch::Tensor F32(const torch::Tensor& x) { return x.scalar_type() == torch::kBFloat16 ? x.to(torch::kFloat32) : x; }
+
+// LibTorch CPU autocast to bfloat16, switched on and off per stage by forward() (IGEVMVSOptions.bf16).
+// While it exists it holds autocast's cache of bfloat16 weight copies (one cast per weight and
+// forward) and clears it at the end, unless an enclosing autocast region owns the cache. The
+// previous autocast state is restored on destruction. Does nothing when constructed disabled.
+class Bf16Autocast {
+ public:
+  explicit Bf16Autocast(bool enabled) : enabled_(enabled) {
+    if (!enabled_) return;
+    previous_enabled_ = at::autocast::is_cpu_enabled();
+    previous_dtype_ = at::autocast::get_autocast_cpu_dtype();
+    at::autocast::increment_nesting();
+  }
+  ~Bf16Autocast() {
+    if (!enabled_) return;
+    at::autocast::set_cpu_enabled(previous_enabled_);
+    at::autocast::set_autocast_cpu_dtype(previous_dtype_);
+    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
+  }
+  Bf16Autocast(const Bf16Autocast&) = delete;
+  Bf16Autocast& operator=(const Bf16Autocast&) = delete;
+  void On() {
+    if (!enabled_) return;
+    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+    at::autocast::set_cpu_enabled(true);
+  }
+  void Off() {
+    if (enabled_) at::autocast::set_cpu_enabled(false);
+  }
+
+ private:
+  bool enabled_;
+  bool previous_enabled_ = false;
+  at::ScalarType previous_dtype_ = at::kBFloat16;
+};
 
 }  // namespace
 
@@ -133,6 +175,8 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   auto record = [&](const std::string& name, const torch::Tensor& x) {
     if (trace != nullptr) (*trace)[name] = x.detach().contiguous().clone();
   };
+  // bf16: the 2-D convolution stages run under autocast; what leaves them is cast to float32 (F32).
+  Bf16Autocast autocast(options_.bf16 && device.is_cpu());
 
   torch::Tensor imgs = images.to(device, torch::kFloat32).flatten(0, 1);  // (B·V, 3, H, W)
   if (padded_h != height || padded_w != width) {
@@ -144,9 +188,10 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   const torch::Tensor dmax = depth_max.to(device, torch::kFloat32).reshape({batch});
 
   // ---- Features (all views as one batch, as Feature does with its view(B·V, ...)).
+  autocast.On();
   std::vector<torch::Tensor> features = feature->forward(imgs);
   for (size_t k = 0; k < features.size(); ++k) {
-    features[k] = features[k].unflatten(0, {batch, num_views});
+    features[k] = F32(features[k]).unflatten(0, {batch, num_views});
     record("hook.feature#0.out" + std::to_string(k), features[k]);
   }
   std::vector<torch::Tensor> ref_feature;
@@ -159,6 +204,8 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   for (int64_t v = 0; v < num_views; ++v) {
     torch::Tensor s2 = stem_2->forward(cl(imgs5.select(1, v)));
     torch::Tensor s4 = stem_4->forward(s2);
+    s2 = F32(s2);
+    s4 = F32(s4);
     record("hook.stem_2#" + std::to_string(v) + ".out", s2);
     record("hook.stem_4#" + std::to_string(v) + ".out", s4);
     if (v == 0) {
@@ -171,9 +218,11 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   features.clear();
 
   // ---- Matching descriptors, L2-normalised over channels.
-  const torch::Tensor match_left = L2Normalize(desc->forward(conv->forward(ref_feature[0])));
+  const torch::Tensor match_left = L2Normalize(F32(desc->forward(conv->forward(ref_feature[0]))));
   std::vector<torch::Tensor> match_rights;
-  for (const torch::Tensor& src : src_features) match_rights.push_back(L2Normalize(desc->forward(conv->forward(src))));
+  for (const torch::Tensor& src : src_features) {
+    match_rights.push_back(L2Normalize(F32(desc->forward(conv->forward(src)))));
+  }
   src_features.clear();
 
   // ---- Upsampling weights of the initial estimate.
@@ -183,7 +232,8 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   record("hook.spx_2#0.out", xspx);
   xspx = spx->forward(xspx);
   record("hook.spx#0.out", xspx);
-  const torch::Tensor spx_pred = torch::softmax(xspx, 1);
+  const torch::Tensor spx_pred = torch::softmax(F32(xspx), 1);
+  autocast.Off();
   if (timing_) {
     timings_.features = lap();
     cpu_timings_.features = cpu_lap;
@@ -239,6 +289,8 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   record("hook.cost_agg#0.out", regularized);
   const torch::Tensor gev = regularized.squeeze(1).contiguous();  // (B,D,h,w)
 
+  // In bf16 the hidden states stay bfloat16: the update block consumes them under autocast.
+  autocast.On();
   const torch::Tensor hidden_1 = conv_hidden_1->forward(cl(gev));
   const torch::Tensor hidden_2 = conv_hidden_2->forward(hidden_1);
   const torch::Tensor hidden_4 = conv_hidden_4->forward(hidden_2);
@@ -246,6 +298,7 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   record("hook.conv_hidden_2#0.out", hidden_2);
   record("hook.conv_hidden_4#0.out", hidden_4);
   std::vector<torch::Tensor> net = {torch::tanh(hidden_1), torch::tanh(hidden_2), torch::tanh(hidden_4)};
+  autocast.Off();
 
   const torch::Tensor probability = torch::softmax(gev, 1);
   const torch::Tensor index =
@@ -258,17 +311,21 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
     cpu_timings_.regularisation = cpu_lap;
   }
 
-  // ---- GRU iterations.
+  // ---- GRU iterations (the lookup and the index accumulation in float32; the update block under
+  // autocast in bf16). With adaptive_threshold > 0 the loop ends after the first iteration, from
+  // adaptive_min_iterations on, whose mean |update| is below the threshold (in depth samples).
   IGEVMVSOutput out;
   const double scale = 1.0 / static_cast<double>(num_d - 1);
   torch::Tensor disp = disp_init;
   const bool keep_all = !test_mode || options_.keep_all_iterations;
+  const bool adaptive = options_.adaptive_threshold > 0;
   for (int itr = 0; itr < options_.iterations; ++itr) {
     disp = disp.detach();
     const torch::Tensor lookup = cl(corr_fn(disp));
     const bool traced = trace != nullptr && (itr == 0 || itr == options_.iterations - 1);
     const std::string tag = "#" + std::to_string(itr);
     if (traced) record("hook.update_block.encoder" + tag + ".in0", disp);
+    autocast.On();
     core::UpdateBlockOutput up = update_block->forward(std::move(net), {}, lookup, cl(disp));
     net = std::move(up.net);
     if (traced) {
@@ -278,14 +335,20 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
       record("hook.update_block.encoder" + tag + ".out",
              update_block->encoder->forward(cl(disp), lookup));  // recomputed: the encoder output is internal
     }
-    disp = disp + up.delta_disp;
-    const bool last = itr == options_.iterations - 1;
+    autocast.Off();
+    const torch::Tensor delta = F32(up.delta_disp);
+    disp = disp + delta;
+    out.iterations_run = itr + 1;
+    out.last_mean_update = delta.detach().abs().mean().item<double>();
+    const bool converged =
+        adaptive && itr + 1 >= options_.adaptive_min_iterations && out.last_mean_update < options_.adaptive_threshold;
+    const bool last = itr == options_.iterations - 1 || converged;
     if (keep_all || last) {
       if (timing_ && last) {
         timings_.iterations.push_back(lap());
         cpu_timings_.iterations.push_back(cpu_lap);
       }
-      torch::Tensor disp_up = UpsampleDisp(disp, up.mask_feat_4, stem_2x) * scale;
+      torch::Tensor disp_up = UpsampleDisp(disp, F32(up.mask_feat_4), stem_2x) * scale;
       out.indices.push_back(disp_up.narrow(2, 0, height).narrow(3, 0, width));
       if (timing_ && !last) {
         timings_.iterations.push_back(lap());
@@ -295,6 +358,7 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
       timings_.iterations.push_back(lap());
       cpu_timings_.iterations.push_back(cpu_lap);
     }
+    if (last) break;
   }
   out.index = out.indices.back();
   out.index_quarter = disp;

@@ -73,6 +73,18 @@ struct IGEVMVSOptions {
   bool fused_gru = true;
   // Half-width, in depth bins, of the window whose probability mass is the confidence.
   int confidence_radius = 2;
+  // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the 2-D convolution stages: the
+  // backbone, stems and matching descriptors, the hidden-state convolutions and the GRU update
+  // block. The correlation volume, the 3-D hourglass (whose oneDNN bf16 convolutions are not
+  // faster here), softmax/soft-argmin, the lookups, the index accumulation and the upsampling stay
+  // float32, so every output is float32. Off: the float32 path, unchanged.
+  bool bf16 = false;
+  // Opt-in adaptive iterations: > 0 stops the GRU loop (for the whole map) after the first
+  // iteration, at or after adaptive_min_iterations, whose mean |update| of the 1/4-resolution
+  // estimate is below this many depth samples (index units 0..D−1). 0 = always `iterations`.
+  double adaptive_threshold = 0;
+  // Iterations always run before the adaptive test may stop the loop (clamped to `iterations`).
+  int adaptive_min_iterations = 4;
 
   // Throws igev::Error naming the bad field.
   void Check() const;
@@ -87,6 +99,10 @@ struct IGEVMVSOutput {
   torch::Tensor confidence;
   // The final estimate at 1/4 resolution in index units 0..D−1, (B, 1, h, w) of the padded input.
   torch::Tensor index_quarter;
+  // GRU iterations actually run (< options.iterations only with adaptive_threshold > 0), and the
+  // mean |update| of the 1/4-resolution estimate in the last one, in depth samples.
+  int iterations_run = 0;
+  double last_mean_update = 0;
 };
 
 // Seconds spent in the stages of the last forward() (filled when set_timing(true); no device

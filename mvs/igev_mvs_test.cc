@@ -2,6 +2,7 @@
 // ../shared/fixtures/igev_mvs (see its README): strict checkpoint loading, every recorded
 // intermediate of case_a within 1e-4·max(1, max|x|), final outputs within 1e-4 absolute, case_b,
 // the timm 0.5.4 stem variant, and a wrong checkpoint rejected with named keys.
+#include <ATen/autocast_mode.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -155,6 +156,83 @@ TEST_F(IGEVMVSParity, Timm054StemVariantIsSelectableAndDistinct) {
   const torch::Tensor a = run(timm054);
   EXPECT_LE(MaxAbsDiff(a, expected), 1e-5) << "the timm 0.5.4 variant must match its fixture";
   EXPECT_GT(MaxAbsDiff(run(relu6), expected), 1e-5) << "the default (ReLU6) variant must not match the timm 0.5.4 fixture";
+}
+
+// ---- Opt-in inference modes (IGEVMVSOptions.bf16, adaptive_threshold).
+
+// bf16 against float32 on case_a (random fixture weights, 4 iterations), in depth samples
+// (normalised index × 63). Measured on an AVX512-BF16 CPU: max 0.025, mean 0.0042 samples (depth
+// max 0.24 of 425..935). The tolerances leave a margin of about 4× (other ISAs round bf16 in other
+// orders); a broken cast (a float32 kernel reading bf16, the autocast state left on) is O(1) or more.
+constexpr double kBf16IndexMaxTol = 0.1;    // depth samples, max over pixels
+constexpr double kBf16IndexMeanTol = 0.02;  // depth samples, mean over pixels
+
+TEST_F(IGEVMVSParity, Bf16IsCloseToFloat32AndNotANoOp) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
+  IGEV_SHARED_OR_SKIP(case_a, "fixtures/igev_mvs/case_a.pt");
+  const TensorMap fx = core::LoadTensorFile(case_a);
+  IGEVMVSOptions options;
+  options.iterations = 4;
+  IGEVMVS fp32 = LoadNet(weights, options);
+  options.bf16 = true;
+  IGEVMVS bf16 = LoadNet(weights, options);
+  torch::InferenceMode inference;
+  auto run = [&](IGEVMVS& net) {
+    return net->forward(fx.at("imgs"), fx.at("proj_level_2"), fx.at("depth_min"), fx.at("depth_max"));
+  };
+  const IGEVMVSOutput a = run(bf16);
+  EXPECT_FALSE(at::autocast::is_cpu_enabled()) << "the autocast state must be restored";
+  const IGEVMVSOutput b = run(fp32);
+  ExpectClose("fp32 after bf16", b.index, fx.at("test_mode_out"), 1e-4, false);
+  for (const torch::Tensor* t : {&a.index, &a.depth, &a.confidence, &a.init_index, &a.index_quarter}) {
+    EXPECT_EQ(t->scalar_type(), torch::kFloat32);
+  }
+  const torch::Tensor diff = (a.index - b.index).abs() * (options.num_samples - 1);
+  const double max_diff = diff.max().item<double>(), mean_diff = diff.mean().item<double>();
+  std::cerr << "bf16 vs fp32: index max " << max_diff << " mean " << mean_diff << " samples; depth max "
+            << (a.depth - b.depth).abs().max().item<double>() << "\n";
+  EXPECT_GT(max_diff, 0.0) << "bf16 must change the numbers (else it is not running)";
+  EXPECT_LE(max_diff, kBf16IndexMaxTol);
+  EXPECT_LE(mean_diff, kBf16IndexMeanTol);
+  EXPECT_TRUE(torch::isfinite(a.depth).all().item<bool>());
+}
+
+TEST_F(IGEVMVSParity, AdaptiveIterations) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
+  IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_mvs/case_b.pt");
+  const TensorMap fx = core::LoadTensorFile(case_b);
+  // Networks are loaded outside InferenceMode (the fused GRU tracks parameter versions).
+  IGEVMVSOptions options;
+  options.iterations = 4;
+  options.adaptive_min_iterations = 2;
+  IGEVMVS off = LoadNet(weights, options);  // threshold 0: the fixed path
+  options.adaptive_threshold = 1e-12;       // below every update: the test runs, never stops
+  IGEVMVS tiny = LoadNet(weights, options);
+  options.adaptive_threshold = 1e9;
+  IGEVMVS huge = LoadNet(weights, options);
+  options.adaptive_threshold = 0;
+  options.iterations = 2;
+  IGEVMVS two = LoadNet(weights, options);
+  torch::InferenceMode inference;
+  auto run = [&](IGEVMVS& net) {
+    return net->forward(fx.at("imgs"), fx.at("proj_level_2"), fx.at("depth_min"), fx.at("depth_max"));
+  };
+  const IGEVMVSOutput o = run(off), t = run(tiny), h = run(huge), w = run(two);
+  EXPECT_EQ(o.iterations_run, 4);
+  ExpectClose("test_mode_out", o.index, fx.at("test_mode_out"), 1e-4, false);
+  EXPECT_GT(o.last_mean_update, 0.0);
+  EXPECT_EQ(t.iterations_run, 4);
+  EXPECT_TRUE(torch::equal(t.index, o.index) && torch::equal(t.depth, o.depth) && torch::equal(t.confidence, o.confidence))
+      << "an adaptive test that never fires must leave the fixed result exactly";
+  EXPECT_EQ(h.iterations_run, 2) << "a huge threshold stops at the minimum";
+  EXPECT_TRUE(torch::equal(h.index, w.index) && torch::equal(h.depth, w.depth))
+      << "stopping after 2 iterations gives the 2-iteration result";
+  IGEVMVSOptions bad;
+  bad.adaptive_threshold = -1;
+  EXPECT_THROW(bad.Check(), igev::Error);
+  bad.adaptive_threshold = 0;
+  bad.adaptive_min_iterations = 0;
+  EXPECT_THROW(bad.Check(), igev::Error);
 }
 
 TEST_F(IGEVMVSParity, WrongCheckpointFailsWithNamedKeys) {

@@ -1,5 +1,6 @@
 #include "stereo/igev_stereo.h"
 
+#include <ATen/autocast_mode.h>
 #include <torch/cuda.h>
 
 #include <ctime>
@@ -24,6 +25,8 @@ void IGEVStereoOptions::Check() const {
   THROW_CHECK_GE(corr_radius, 0) << "IGEVStereoOptions.corr_radius";
   THROW_CHECK(n_gru_layers >= 1 && n_gru_layers <= 3) << "IGEVStereoOptions.n_gru_layers must be 1..3, got " << n_gru_layers;
   THROW_CHECK(!mixed_precision) << "IGEVStereoOptions.mixed_precision: only float32 inference is implemented";
+  THROW_CHECK_GE(adaptive_threshold, 0.0) << "IGEVStereoOptions.adaptive_threshold";
+  THROW_CHECK_GE(adaptive_min_iterations, 1) << "IGEVStereoOptions.adaptive_min_iterations";
 }
 
 namespace {
@@ -41,6 +44,45 @@ nn::Sequential Stem(int64_t in, int64_t out, int64_t stride) {
 nn::Sequential UpsampleHead() {
   return nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1)));
 }
+
+// bfloat16 results of the autocast stages back to float32 (a no-op on other dtypes, so the
+// default path is untouched).
+torch::Tensor F32(const torch::Tensor& x) { return x.scalar_type() == torch::kBFloat16 ? x.to(torch::kFloat32) : x; }
+
+// LibTorch CPU autocast to bfloat16, switched on and off per stage by forward() (IGEVStereoOptions.bf16).
+// While it exists it holds autocast's cache of bfloat16 weight copies (one cast per weight and
+// forward) and clears it at the end, unless an enclosing autocast region owns the cache. The
+// previous autocast state is restored on destruction. Does nothing when constructed disabled.
+class Bf16Autocast {
+ public:
+  explicit Bf16Autocast(bool enabled) : enabled_(enabled) {
+    if (!enabled_) return;
+    previous_enabled_ = at::autocast::is_cpu_enabled();
+    previous_dtype_ = at::autocast::get_autocast_cpu_dtype();
+    at::autocast::increment_nesting();
+  }
+  ~Bf16Autocast() {
+    if (!enabled_) return;
+    at::autocast::set_cpu_enabled(previous_enabled_);
+    at::autocast::set_autocast_cpu_dtype(previous_dtype_);
+    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
+  }
+  Bf16Autocast(const Bf16Autocast&) = delete;
+  Bf16Autocast& operator=(const Bf16Autocast&) = delete;
+  void On() {
+    if (!enabled_) return;
+    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+    at::autocast::set_cpu_enabled(true);
+  }
+  void Off() {
+    if (enabled_) at::autocast::set_cpu_enabled(false);
+  }
+
+ private:
+  bool enabled_;
+  bool previous_enabled_ = false;
+  at::ScalarType previous_dtype_ = at::kBFloat16;
+};
 
 double ProcessCpuSeconds() {
   timespec ts{};
@@ -182,6 +224,9 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   Timer total_timer;
   const double cpu_start = ProcessCpuSeconds();
   StageTimer stage(timing_, device, &timings_, &cpu_timings_);
+  // bf16 (CPU only): the 2-D convolution stages run under autocast; what leaves them is cast to
+  // float32 (F32).
+  Bf16Autocast autocast(options_.bf16 && device.is_cpu());
 
   // ---- Normalisation 2·(x/255) − 1 of the padded 0..255 images (padding commutes with it).
   auto normalise = [&](const torch::Tensor& image) {
@@ -193,6 +238,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   // ---- Features. In training BatchNorm sees each image's batch alone, as the two Python calls;
   // in eval the two calls are independent per sample, so one batched call gives the same numbers.
   std::vector<torch::Tensor> features_left, features_right;
+  autocast.On();
   if (training) {
     features_left = feature->forward(image1);
     features_right = feature->forward(image2);
@@ -207,8 +253,10 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     record("hook.feature#1.out" + std::to_string(k), features_right[k]);
   }
   // The stems and the matching head have only instance norms: batching left and right is exact.
-  const torch::Tensor stem_2xy = stem_2->forward(torch::cat({image1, image2}, 0));
-  const torch::Tensor stem_4xy = stem_4->forward(stem_2xy);
+  const torch::Tensor stem_2xy = F32(stem_2->forward(torch::cat({image1, image2}, 0)));
+  const torch::Tensor stem_4xy = F32(stem_4->forward(stem_2xy));
+  for (torch::Tensor& f : features_left) f = F32(f);
+  for (torch::Tensor& f : features_right) f = F32(f);
   const torch::Tensor stem_2x = stem_2xy.narrow(0, 0, batch);
   record("hook.stem_2#0.out", stem_2x);
   record("hook.stem_4#0.out", stem_4xy.narrow(0, 0, batch));
@@ -220,6 +268,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   const torch::Tensor match = desc->forward(conv->forward(torch::cat({features_left[0], features_right[0]}, 0)));
   const torch::Tensor match_left = match.narrow(0, 0, batch).to(dtype);
   const torch::Tensor match_right = match.narrow(0, batch, batch).to(dtype);
+  autocast.Off();
   features_right.clear();
   stage.Lap(&IGEVStereoTimings::features);
 
@@ -256,6 +305,8 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
 
   // ---- Context network: hidden states (tanh) and per-level GRU context terms (relu → zqr conv).
   const int n_layers = options_.n_gru_layers;
+  // In bf16 the hidden states and context terms stay bfloat16 (the update block consumes them).
+  autocast.On();
   const ContextLevels cnet_list = cnet->forward(image1, n_layers);
   std::vector<torch::Tensor> net_list;
   std::vector<core::GruContext> context;
@@ -278,6 +329,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     c.cq = cl(third(2));
     context.push_back(std::move(c));
   }
+  autocast.Off();
   stage.Lap(&IGEVStereoTimings::context);
 
   // ---- Combined geometry encoding volume (float32, outside autocast in the Python code).
@@ -285,10 +337,13 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
                                          options_.corr_levels, options_.corr_radius);
   stage.Lap(&IGEVStereoTimings::geo_volume);
 
-  // ---- GRU iterations.
+  // ---- GRU iterations (lookups and the disparity accumulation in float32; the update block under
+  // autocast in bf16). With adaptive_threshold > 0 the loop ends after the first iteration, from
+  // adaptive_min_iterations on, whose mean |update| is below the threshold (full-resolution px).
   IGEVStereoOutput out;
   const bool keep_all = !test_mode || options_.keep_all_iterations;
   const int iters = options_.iterations;
+  const bool adaptive = options_.adaptive_threshold > 0;
   torch::Tensor disp = init_disp;
   for (int itr = 0; itr < iters; ++itr) {
     disp = disp.detach();
@@ -298,8 +353,8 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     const std::string tag = "#" + std::to_string(itr);
     if (traced) record("hook.update_block.encoder" + tag + ".in0", disp);
     const torch::Tensor disp_in = cl(disp);
-    const bool upsample = keep_all || itr == iters - 1;
     torch::Tensor delta_disp, mask_feat_4, motion;
+    autocast.On();
     if (options_.fused_gru && core::InPlaceAllowed()) {
       net_list = UpdateFast(std::move(net_list), context, geo_feat, disp_in, &motion);
     } else {
@@ -312,8 +367,15 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     }
     // The update block's heads; mask_feat_4 only feeds the upsampling, so it is skipped when the
     // prediction of this iteration is not upsampled (test mode), which changes no number.
-    delta_disp = update_block->disp_head->forward(net_list[0]);
-    if (upsample || traced) mask_feat_4 = update_block->mask_feat_4->forward(net_list[0]);
+    delta_disp = F32(update_block->disp_head->forward(net_list[0]));
+    out.iterations_run = itr + 1;
+    out.last_mean_update = 4.0 * delta_disp.detach().abs().mean().item<double>();
+    const bool converged =
+        adaptive && itr + 1 >= options_.adaptive_min_iterations && out.last_mean_update < options_.adaptive_threshold;
+    const bool last = itr == iters - 1 || converged;
+    const bool upsample = keep_all || last;
+    if (upsample || traced) mask_feat_4 = F32(update_block->mask_feat_4->forward(net_list[0]));
+    autocast.Off();
     if (traced) {
       for (size_t k = 0; k < net_list.size(); ++k) {
         record("hook.update_block" + tag + ".out0." + std::to_string(k), net_list[k]);
@@ -327,6 +389,7 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     if (!upsample) continue;
     out.disparities.push_back(padder.Unpad(UpsampleDisp(disp, mask_feat_4, stem_2x)));
     stage.Lap(&IGEVStereoTimings::upsample);
+    if (last) break;
   }
   out.disparity = out.disparities.back();
   out.disparity_quarter = disp;

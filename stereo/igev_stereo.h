@@ -67,6 +67,20 @@ struct IGEVStereoOptions {
   bool channels_last_3d = false;
   // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
   bool fused_gru = true;
+  // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the 2-D convolution stages: the
+  // feature network, stems and matching descriptors, the context network and its zqr convolutions,
+  // and the GRU update block. The gwc and geometry volumes, the 3-D hourglass and classifier
+  // (oneDNN's bf16 3-D convolutions are not faster here), softmax/soft-argmin, the lookups, the
+  // disparity accumulation and the upsampling stay float32, so every output is float32. Unlike
+  // mixed_precision (the authors' fp16 autocast, not implemented), this is CPU bf16. Off: the
+  // float32 path, unchanged.
+  bool bf16 = false;
+  // Opt-in adaptive iterations: > 0 stops the GRU loop (for the whole map) after the first
+  // iteration, at or after adaptive_min_iterations, whose mean |update| of the disparity is below
+  // this many full-resolution pixels (4 × the 1/4-resolution update). 0 = always `iterations`.
+  double adaptive_threshold = 0;
+  // Iterations always run before the adaptive test may stop the loop (clamped to `iterations`).
+  int adaptive_min_iterations = 4;
 
   // Throws igev::Error naming the bad field.
   void Check() const;
@@ -77,6 +91,10 @@ struct IGEVStereoOutput {
   std::vector<torch::Tensor> disparities;
   torch::Tensor disparity;
   torch::Tensor disparity_quarter;
+  // GRU iterations actually run (< options.iterations only with adaptive_threshold > 0), and the
+  // mean |update| of the disparity in the last one, in full-resolution pixels.
+  int iterations_run = 0;
+  double last_mean_update = 0;
 };
 
 // Named intermediates for parity tests, keyed like the fixtures' forward hooks

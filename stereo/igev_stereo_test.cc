@@ -3,11 +3,13 @@
 // ../shared/docs/igev_stereo_state_dict.txt, strict checkpoint loading, every recorded intermediate
 // of case_a within 1e-4·max(1, max|x|), final disparities within 1e-3 px, case_b, padding of sizes
 // that are not multiples of 32, a wrong checkpoint rejected with named keys, and one training step.
+#include <ATen/autocast_mode.h>
 #include <torch/torch.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -196,6 +198,72 @@ TEST_F(IGEVStereoParity, CaseBOutputs) {
   // Train-mode output of an eval-mode network gives the initial disparity as well.
   const IGEVStereoOutput train_out = net->forward(fx.at("left"), fx.at("right"), /*test_mode=*/false);
   ExpectClose("init_disp", train_out.init_disparity, fx.at("init_disp"), kDisparityTol, false);
+}
+
+// ---- Opt-in inference modes (IGEVStereoOptions.bf16, adaptive_threshold).
+
+// bf16 against float32 on case_b (random fixture weights, 3 iterations), in full-resolution
+// pixels. Measured on an AVX512-BF16 CPU: max 0.37, mean 0.10 px (bf16 keeps 8 bits of mantissa:
+// a 1/4-resolution disparity of 32..64 is rounded to 0.25, i.e. 1 px at full resolution, wherever
+// it enters a bf16 convolution). The tolerances leave a margin of about 3×; a broken cast (a
+// float32 kernel reading bf16, the autocast state left on) is several px or more.
+constexpr double kBf16MaxTol = 1.0;   // px, max over pixels
+constexpr double kBf16MeanTol = 0.3;  // px, mean over pixels
+
+TEST_F(IGEVStereoParity, Bf16IsCloseToFloat32AndNotANoOp) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
+  IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_stereo/case_b.pt");
+  const TensorMap fx = core::LoadTensorFile(case_b);
+  IGEVStereoOptions options;
+  options.iterations = 3;
+  IGEVStereo fp32 = LoadNet(weights, options);
+  options.bf16 = true;
+  IGEVStereo bf16 = LoadNet(weights, options);
+  torch::InferenceMode inference;
+  const IGEVStereoOutput a = bf16->forward(fx.at("left"), fx.at("right"));
+  EXPECT_FALSE(at::autocast::is_cpu_enabled()) << "the autocast state must be restored";
+  const IGEVStereoOutput b = fp32->forward(fx.at("left"), fx.at("right"));
+  ExpectClose("fp32 after bf16", b.disparity, fx.at("test_mode_out"), kDisparityTol, false);
+  EXPECT_EQ(a.disparity.scalar_type(), torch::kFloat32);
+  EXPECT_EQ(a.disparity_quarter.scalar_type(), torch::kFloat32);
+  const torch::Tensor diff = (a.disparity - b.disparity).abs();
+  const double max_diff = diff.max().item<double>(), mean_diff = diff.mean().item<double>();
+  std::cerr << "bf16 vs fp32: disparity max " << max_diff << " mean " << mean_diff << " px\n";
+  EXPECT_GT(max_diff, 0.0) << "bf16 must change the numbers (else it is not running)";
+  EXPECT_LE(max_diff, kBf16MaxTol);
+  EXPECT_LE(mean_diff, kBf16MeanTol);
+}
+
+TEST_F(IGEVStereoParity, AdaptiveIterations) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
+  IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_stereo/case_b.pt");
+  const TensorMap fx = core::LoadTensorFile(case_b);
+  // Networks are loaded outside InferenceMode (the fused GRU tracks parameter versions).
+  IGEVStereoOptions options;
+  options.iterations = 3;
+  options.adaptive_min_iterations = 1;
+  IGEVStereo off = LoadNet(weights, options);  // threshold 0: the fixed path
+  options.adaptive_threshold = 1e-12;          // below every update: the test runs, never stops
+  IGEVStereo tiny = LoadNet(weights, options);
+  options.adaptive_threshold = 1e9;
+  IGEVStereo huge = LoadNet(weights, options);
+  options.adaptive_threshold = 0;
+  options.iterations = 1;
+  IGEVStereo one = LoadNet(weights, options);
+  torch::InferenceMode inference;
+  auto run = [&](IGEVStereo& net) { return net->forward(fx.at("left"), fx.at("right")); };
+  const IGEVStereoOutput o = run(off), t = run(tiny), h = run(huge), n1 = run(one);
+  EXPECT_EQ(o.iterations_run, 3);
+  ExpectClose("test_mode_out", o.disparity, fx.at("test_mode_out"), kDisparityTol, false);
+  EXPECT_GT(o.last_mean_update, 0.0);
+  EXPECT_EQ(t.iterations_run, 3);
+  EXPECT_TRUE(torch::equal(t.disparity, o.disparity) && torch::equal(t.disparity_quarter, o.disparity_quarter))
+      << "an adaptive test that never fires must leave the fixed result exactly";
+  EXPECT_EQ(h.iterations_run, 1) << "a huge threshold stops at the minimum";
+  EXPECT_TRUE(torch::equal(h.disparity, n1.disparity)) << "stopping after 1 iteration gives the 1-iteration result";
+  IGEVStereoOptions bad;
+  bad.adaptive_threshold = -1;
+  EXPECT_THROW(bad.Check(), igev::Error);
 }
 
 // A size that is not a multiple of 32 is padded inside exactly as pad → model → unpad of the
