@@ -67,22 +67,6 @@ bool ParseInt(const std::string& text, int* value) {
   return true;
 }
 
-// "[a b c; d e f; g h i]" -> 9 values.
-bool ParseMatrix3(const std::string& text, double* m) {
-  std::string t = Trim(text);
-  if (t.size() < 2 || t.front() != '[' || t.back() != ']') return false;
-  t = t.substr(1, t.size() - 2);
-  std::replace(t.begin(), t.end(), ';', ' ');
-  std::istringstream in(t);
-  int n = 0;
-  std::string token;
-  while (in >> token) {
-    if (n >= 9 || !ParseDouble(token, &m[n])) return false;
-    ++n;
-  }
-  return n == 9;
-}
-
 // Round-up of a disparity bound for a listing entry.
 double MaxDispFromNdisp(int ndisp) { return ndisp > 0 ? ndisp - 1.0 : 0.0; }
 
@@ -488,48 +472,11 @@ MiddleburyCalib ReadMiddleburyCalib(const std::string& path) {
 }
 
 MiddleburyCalib ReadMiddleburyCalib(std::istream& in, const std::string& source) {
-  MiddleburyCalib calib;
-  std::map<std::string, std::string> values;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (Trim(line).empty()) continue;
-    const size_t eq = line.find('=');
-    if (eq == std::string::npos) THROW_DATA_ERROR(source) << "line " << line_no << ": expected key=value, got '" << line << "'";
-    values[Trim(line.substr(0, eq))] = line.substr(eq + 1);
+  const MiddleburyCalib calib = io::ReadMiddleburyCalib(in, source);
+  for (auto [key, value] : {std::pair<const char*, int>{"width", calib.width}, {"height", calib.height},
+                            {"ndisp", calib.ndisp}}) {
+    if (value <= 0) THROW_DATA_ERROR(source) << "calib.txt has no '" << key << "' entry";
   }
-  auto need = [&](const char* key) -> const std::string& {
-    auto it = values.find(key);
-    if (it == values.end()) THROW_DATA_ERROR(source) << "calib.txt has no '" << key << "' entry";
-    return it->second;
-  };
-  auto number = [&](const char* key, double* value) {
-    if (!ParseDouble(need(key), value)) THROW_DATA_ERROR(source) << "bad number for '" << key << "': '" << values[key] << "'";
-  };
-  auto integer = [&](const char* key, int* value) {
-    if (!ParseInt(need(key), value)) THROW_DATA_ERROR(source) << "bad integer for '" << key << "': '" << values[key] << "'";
-  };
-  if (!ParseMatrix3(need("cam0"), calib.cam0)) THROW_DATA_ERROR(source) << "bad cam0 matrix '" << values["cam0"] << "'";
-  if (values.count("cam1") && !ParseMatrix3(values["cam1"], calib.cam1)) {
-    THROW_DATA_ERROR(source) << "bad cam1 matrix '" << values["cam1"] << "'";
-  }
-  number("baseline", &calib.baseline);
-  integer("width", &calib.width);
-  integer("height", &calib.height);
-  integer("ndisp", &calib.ndisp);
-  if (values.count("doffs")) number("doffs", &calib.doffs);
-  if (values.count("isint")) integer("isint", &calib.isint);
-  for (auto [key, field] : {std::pair<const char*, double*>{"vmin", &calib.vmin}, {"vmax", &calib.vmax},
-                            {"dyavg", &calib.dyavg}, {"dymax", &calib.dymax}}) {
-    if (values.count(key)) number(key, field);
-  }
-  if (!(calib.cam0[0] > 0) || !(calib.cam0[4] > 0)) THROW_DATA_ERROR(source) << "cam0 focal length must be > 0";
-  if (!(calib.baseline > 0)) THROW_DATA_ERROR(source) << "baseline must be > 0, got " << calib.baseline;
-  if (calib.width <= 0 || calib.height <= 0) {
-    THROW_DATA_ERROR(source) << "bad image size " << calib.width << "x" << calib.height;
-  }
-  if (calib.ndisp <= 0) THROW_DATA_ERROR(source) << "ndisp must be > 0, got " << calib.ndisp;
   return calib;
 }
 

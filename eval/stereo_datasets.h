@@ -38,6 +38,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include "io/middlebury_calib.h"
 
 namespace igev::eval {
 
@@ -118,27 +119,10 @@ cv::Mat ReadPfmDisparity(const std::string& path, float invalid_at);
 // 8-bit mask PNG (palette expanded), checked to be `size` when size is not empty.
 cv::Mat ReadMaskPng(const std::string& path, cv::Size size = {});
 
-// Middlebury 2014 / ETH3D calib.txt: one key=value per line, any order, unknown keys ignored.
-//   cam0=[f 0 cx0; 0 f cy; 0 0 1]  left intrinsics (3x3, rows separated by ';'), pixels
-//   cam1=[...]                     right intrinsics
-//   doffs    cx1 − cx0, pixels (depth = baseline * f / (d + doffs))
-//   baseline camera baseline, mm
-//   width, height  image size the calibration is for
-//   ndisp    a bound on the disparity levels (ETH3D writes the image width here)
-//   isint, vmin, vmax, dyavg, dymax   (Middlebury only; 0 when absent)
-// (Torch-free twin of stereo::ReadMiddleburyCalib, which lives in a LibTorch-linked library.)
-struct MiddleburyCalib {
-  double cam0[9] = {0};
-  double cam1[9] = {0};
-  double doffs = 0;
-  double baseline = 0;
-  int width = 0, height = 0;
-  int ndisp = 0;
-  int isint = 0;
-  double vmin = 0, vmax = 0, dyavg = 0, dymax = 0;
-};
-// Throws igev::DataError naming the file for a missing file, a malformed line or matrix, a missing
-// cam0 / baseline / width / height / ndisp, or a non-positive focal length, baseline or size.
+// Middlebury 2014 / ETH3D calib.txt (the format is documented at its reader, io/middlebury_calib.h).
+// The benchmark layouts need the image size and the disparity bound, so here width, height and
+// ndisp are required as well: DataError naming the file when one is missing.
+using io::MiddleburyCalib;
 MiddleburyCalib ReadMiddleburyCalib(const std::string& path);
 MiddleburyCalib ReadMiddleburyCalib(std::istream& in, const std::string& source);
 

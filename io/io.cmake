@@ -7,6 +7,7 @@ igev_add_library(NAME igev_io
     mvsnet_io.h mvsnet_io.cc
     depth_io.h depth_io.cc
     image_io.h image_io.cc
+    middlebury_calib.h middlebury_calib.cc
     point_cloud.h point_cloud.cc ply_format.h ply_format.cc
   PUBLIC_LINK_LIBS igev_base Eigen3::Eigen ${OpenCV_LIBS})
 target_include_directories(igev_io PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -22,3 +23,5 @@ igev_add_test(NAME io_image_io_test CTEST_NAME io/image_io_test SRCS image_io_te
   LINK_LIBS igev_io LABELS data)
 igev_add_test(NAME io_point_cloud_test CTEST_NAME io/point_cloud_test SRCS point_cloud_test.cc
   LINK_LIBS igev_io Open3D::Open3D LABELS data)
+igev_add_test(NAME io_middlebury_calib_test CTEST_NAME io/middlebury_calib_test SRCS middlebury_calib_test.cc
+  LINK_LIBS igev_io LABELS data)

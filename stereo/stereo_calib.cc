@@ -2,12 +2,10 @@
 
 #include <cmath>
 #include <fstream>
-#include <map>
-#include <sstream>
-#include <vector>
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
+#include "io/middlebury_calib.h"
 
 namespace igev::stereo {
 
@@ -20,69 +18,17 @@ void StereoCalibration::Check() const {
   THROW_CHECK(width >= 0 && height >= 0) << "stereo calibration: negative size";
 }
 
-namespace {
-
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r\n");
-  if (a == std::string::npos) return "";
-  const size_t b = s.find_last_not_of(" \t\r\n");
-  return s.substr(a, b - a + 1);
-}
-
-double ParseNumber(const std::string& text, const std::string& key, const std::string& source) {
-  std::istringstream in(text);
-  double v = 0;
-  std::string rest;
-  if (!(in >> v) || (in >> rest)) THROW_DATA_ERROR(source) << "malformed value for '" << key << "': '" << text << "'";
-  return v;
-}
-
-// "[f 0 cx; 0 f cy; 0 0 1]" → 9 numbers, row-major.
-std::vector<double> ParseMatrix(const std::string& text, const std::string& key, const std::string& source) {
-  std::string t = Trim(text);
-  if (t.size() < 2 || t.front() != '[' || t.back() != ']') {
-    THROW_DATA_ERROR(source) << "'" << key << "' must be a bracketed 3x3 matrix, got '" << text << "'";
-  }
-  t = t.substr(1, t.size() - 2);
-  for (char& c : t) {
-    if (c == ';' || c == ',') c = ' ';
-  }
-  std::istringstream in(t);
-  std::vector<double> values;
-  double v;
-  while (in >> v) values.push_back(v);
-  if (!in.eof() || values.size() != 9) {
-    THROW_DATA_ERROR(source) << "'" << key << "' must hold 9 numbers, got '" << text << "'";
-  }
-  return values;
-}
-
-}  // namespace
-
 StereoCalibration ReadMiddleburyCalib(std::istream& in, const std::string& source) {
-  std::map<std::string, std::string> entries;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    line = Trim(line);
-    if (line.empty() || line[0] == '#') continue;
-    const size_t eq = line.find('=');
-    if (eq == std::string::npos) THROW_DATA_ERROR(source) << "line " << line_no << ": expected key=value, got '" << line << "'";
-    entries[Trim(line.substr(0, eq))] = Trim(line.substr(eq + 1));
-  }
-  if (!entries.count("cam0")) THROW_DATA_ERROR(source) << "no cam0 entry (not a Middlebury calib.txt?)";
-  if (!entries.count("baseline")) THROW_DATA_ERROR(source) << "no baseline entry";
-  const std::vector<double> k = ParseMatrix(entries["cam0"], "cam0", source);
+  const io::MiddleburyCalib file = io::ReadMiddleburyCalib(in, source);
   StereoCalibration calib;
-  calib.fx = k[0];
-  calib.cx = k[2];
-  calib.fy = k[4];
-  calib.cy = k[5];
-  calib.baseline = ParseNumber(entries["baseline"], "baseline", source);
-  if (entries.count("doffs")) calib.doffs = ParseNumber(entries["doffs"], "doffs", source);
-  if (entries.count("width")) calib.width = static_cast<int>(ParseNumber(entries["width"], "width", source));
-  if (entries.count("height")) calib.height = static_cast<int>(ParseNumber(entries["height"], "height", source));
+  calib.fx = file.cam0[0];
+  calib.cx = file.cam0[2];
+  calib.fy = file.cam0[4];
+  calib.cy = file.cam0[5];
+  calib.baseline = file.baseline;
+  calib.doffs = file.doffs;
+  calib.width = file.width;
+  calib.height = file.height;
   try {
     calib.Check();
   } catch (const Error& e) {

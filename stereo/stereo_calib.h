@@ -1,13 +1,7 @@
 // Rectified stereo geometry: the Middlebury calib.txt reader and disparity → depth / point cloud.
 // No LibTorch.
 //
-// Middlebury 2014 calib.txt (one "key=value" per line, any order, unknown keys ignored):
-//   cam0=[f 0 cx0; 0 f cy; 0 0 1]   left intrinsics in pixels (3×3, rows separated by ';')
-//   cam1=[f 0 cx1; 0 f cy; 0 0 1]   right intrinsics
-//   doffs=<cx1 − cx0>               x-difference of the principal points, pixels
-//   baseline=<b>                    camera baseline (mm in Middlebury)
-//   width=<W> height=<H>            image size the calibration refers to
-//   ndisp, isint, vmin, vmax, dyavg, dymax   (not used here)
+// Middlebury 2014 / ETH3D calib.txt: read by io/middlebury_calib.h (the format is documented there).
 // Depth of a left pixel with disparity d: Z = baseline·f / (d + doffs), in baseline units.
 #pragma once
 
