@@ -215,6 +215,21 @@ int main(int argc, char** argv) {
     if (!weights.empty()) core::LoadStateDictStrict(*net, core::LoadCheckpoint(weights, "module."), weights);
     net->eval();
     net->set_timing(true);
+    // The mode's network (built outside InferenceMode: the fused GRU tracks parameter versions).
+    mvs::IGEVMVS mode_net{nullptr};
+    if (bf16 || adaptive > 0) {
+      mvs::IGEVMVSOptions mode_options = options;
+      mode_options.bf16 = bf16;
+      mode_options.adaptive_threshold = adaptive;
+      mode_options.adaptive_min_iterations = adaptive_min;
+      mode_net = mvs::IGEVMVS(mode_options);
+      {
+        torch::NoGradGuard no_grad;
+        const auto src = net->named_parameters(), src_b = net->named_buffers();
+        for (auto& p : mode_net->named_parameters()) p.value().copy_(src[p.key()]);
+        for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
+      }
+    }
     torch::InferenceMode inference;
     // Built after the network so that the random images are those of earlier versions (same seed).
     std::vector<Input> inputs;
@@ -225,16 +240,6 @@ int main(int argc, char** argv) {
     }
     if (bf16 || adaptive > 0) {
       // The mode's network: the same options and the same weights (copied: also random ones).
-      mvs::IGEVMVSOptions mode_options = options;
-      mode_options.bf16 = bf16;
-      mode_options.adaptive_threshold = adaptive;
-      mode_options.adaptive_min_iterations = adaptive_min;
-      mvs::IGEVMVS mode_net(mode_options);
-      {
-        const auto src = net->named_parameters(), src_b = net->named_buffers();
-        for (auto& p : mode_net->named_parameters()) p.value().copy_(src[p.key()]);
-        for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
-      }
       mode_net->eval();
       mode_net->set_timing(true);
       const std::string mode = std::string(bf16 ? "bf16" : "fp32") +

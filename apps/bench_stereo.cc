@@ -165,6 +165,22 @@ int main(int argc, char** argv) {
     if (!weights.empty()) core::LoadStateDictStrict(*net, core::LoadCheckpoint(weights, "module."), weights);
     net->eval();
     net->set_timing(true);
+    // The mode's network (built outside InferenceMode: the fused GRU tracks parameter versions).
+    stereo::IGEVStereo mode_net{nullptr};
+    if (bf16 || adaptive > 0) {
+      stereo::IGEVStereoOptions mode_options = options;
+      mode_options.bf16 = bf16;
+      mode_options.adaptive_threshold = adaptive;
+      mode_options.adaptive_min_iterations = adaptive_min;
+      mode_net = stereo::IGEVStereo(mode_options);
+      {
+        torch::NoGradGuard no_grad;
+        // The same weights (random ones too).
+        const auto src = net->named_parameters(), src_b = net->named_buffers();
+        for (auto& p : mode_net->named_parameters()) p.value().copy_(src[p.key()]);
+        for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
+      }
+    }
     torch::InferenceMode inference;
     // The pairs: random images of the sizes (built here, after the network, as before), or the case's.
     struct Pair {
@@ -186,17 +202,6 @@ int main(int argc, char** argv) {
           const torch::Tensor left = torch::rand({1, 3, h, w}) * 255;
           pairs.push_back({std::to_string(w) + "x" + std::to_string(h), w, h, left, torch::roll(left, {-8}, {3})});
         }
-      }
-      stereo::IGEVStereoOptions mode_options = options;
-      mode_options.bf16 = bf16;
-      mode_options.adaptive_threshold = adaptive;
-      mode_options.adaptive_min_iterations = adaptive_min;
-      stereo::IGEVStereo mode_net(mode_options);
-      {
-        // The same weights (random ones too).
-        const auto src = net->named_parameters(), src_b = net->named_buffers();
-        for (auto& p : mode_net->named_parameters()) p.value().copy_(src[p.key()]);
-        for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
       }
       mode_net->eval();
       mode_net->set_timing(true);

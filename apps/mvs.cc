@@ -54,6 +54,13 @@ void AddDepthOptions(CLI::App* cmd, mvs::DepthEstimatorOptions& depth) {
   cmd->add_option("--threads", depth.num_threads, "CPU threads (0: all cores)");
   cmd->add_flag("--overwrite", depth.overwrite, "Recompute views whose depth maps exist");
   cmd->add_flag("--timm054-stem", depth.timm054_stem, "No activation after the backbone stem (timm 0.5.4)");
+  cmd->add_flag("--bf16", depth.bf16,
+                "bfloat16 inference on CPU for the 2-D convolutions and the GRU (faster where the CPU has "
+                "AVX512-BF16; small depth differences, see the IGEV-MVS options)");
+  cmd->add_option("--adaptive-threshold", depth.adaptive_threshold,
+                  "Stop the GRU iterations once the mean |update| falls below this many depth samples (after 4 "
+                  "iterations; 0 = always --iters)")
+      ->check(CLI::NonNegativeNumber);
 }
 
 void AddFusionOptions(CLI::App* cmd, std::string& mode, fusion::FusionOptions& fusion) {

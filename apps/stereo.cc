@@ -33,6 +33,13 @@ int main(int argc, char** argv) {
   app.add_option("--max-disp", options.matcher.max_disp, "Maximum disparity of the cost volume (multiple of 32)");
   app.add_option("--device", options.matcher.device, "cpu | cuda | cuda:N");
   app.add_option("--threads", options.matcher.num_threads, "CPU threads (0: all cores)");
+  app.add_flag("--bf16", options.matcher.bf16,
+               "bfloat16 inference on CPU for the 2-D convolutions and the GRU (faster where the CPU has AVX512-BF16; "
+               "small disparity differences)");
+  app.add_option("--adaptive-threshold", options.matcher.adaptive_threshold,
+                 "Stop the GRU iterations once the mean |update| falls below this many pixels (after 4 iterations; "
+                 "0 = always --iters)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--calib", options.calib,
                  "Middlebury calib.txt for depth and point clouds, or 'auto' (calib.txt beside each left image)");
   app.add_option("--focal", options.focal, "Focal length in pixels (with --baseline, instead of --calib)");

@@ -24,6 +24,7 @@ void StereoMatcherOptions::Check() const {
   THROW_CHECK_GE(iterations, 1) << "StereoMatcherOptions.iterations";
   THROW_CHECK(max_disp >= 32 && max_disp % 32 == 0) << "StereoMatcherOptions.max_disp must be a positive multiple of 32, got "
                                                      << max_disp;
+  THROW_CHECK_GE(adaptive_threshold, 0.0) << "StereoMatcherOptions.adaptive_threshold";
 }
 
 namespace {
@@ -123,6 +124,8 @@ StereoMatcher::StereoMatcher(const StereoMatcherOptions& options) : impl_(std::m
   }
   IGEVStereoOptions net_options;
   net_options.iterations = options.iterations;
+  net_options.bf16 = options.bf16;
+  net_options.adaptive_threshold = options.adaptive_threshold;
   net_options.max_disp = options.max_disp;
   impl_->net = IGEVStereo(net_options);
   try {

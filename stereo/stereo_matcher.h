@@ -31,6 +31,12 @@ struct StereoMatcherOptions {
   // Process-wide: install the core's caching CPU allocator (stereo/core/cpu_allocator.h: huge
   // pages, freed blocks reused), which halves the CPU time of the non-iterative stages here.
   bool caching_allocator = true;
+  // bfloat16 inference on CPU (IGEVStereoOptions.bf16): faster where the CPU has AVX512-BF16,
+  // small disparity differences. Off: the float32 path.
+  bool bf16 = false;
+  // > 0: stop the GRU iterations once the mean |update| falls below this many pixels (after 4;
+  // IGEVStereoOptions.adaptive_threshold). 0: always `iterations`.
+  double adaptive_threshold = 0;
 
   // Throws igev::Error naming the bad field.
   void Check() const;

@@ -69,6 +69,8 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
   IGEVMVSOptions net_options;
   net_options.iterations = options.iterations;
   net_options.depth_chunk = options.depth_chunk;
+  net_options.bf16 = options.bf16;
+  net_options.adaptive_threshold = options.adaptive_threshold;
   if (options.timm054_stem) net_options.stem_activation = core::StemActivation::kNone;
   IGEVMVS net(net_options);
   core::LoadStateDictStrict(*net, core::LoadCheckpoint(options.weights), options.weights);
@@ -161,6 +163,8 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
   summary["iterations"] = options.iterations;
   summary["num_views"] = options.num_views;
   summary["device"] = options.device;
+  summary["bf16"] = options.bf16;
+  summary["adaptive_threshold"] = options.adaptive_threshold;
   summary["threads"] = threads;
   for (const std::string& w : scene.warnings) summary["warnings"].push_back(w);
   for (const ViewDepthResult& r : results) {

@@ -31,6 +31,9 @@ struct DepthEstimatorOptions {
   bool overwrite = false;         // recompute views whose outputs exist
   bool timm054_stem = false;      // no activation after the backbone stem (timm 0.5.4 behaviour)
   int depth_chunk = 0;            // warp this many depth planes at a time (0 = automatic)
+  bool bf16 = false;              // bfloat16 inference on CPU (IGEVMVSOptions.bf16); off = float32
+  double adaptive_threshold = 0;  // > 0: stop the GRU loop when the mean |update| < this many depth
+                                  //   samples (IGEVMVSOptions.adaptive_threshold); 0 = all iterations
   bool Check() const;
 };
 
