@@ -253,6 +253,9 @@ PlyHeader ParsePlyHeader(const uint8_t* data, size_t size, const std::string& so
     if (keyword.empty() || keyword == "comment" || keyword == "obj_info") continue;
     if (keyword == "end_header") break;
     if (keyword == "format") {
+      // A second format line (or element of the same name, below) would let parts of the file be
+      // read under different rules: readers then disagree on which one counts.
+      if (seen_format) THROW_DATA_ERROR(source) << "PLY header line " << line_no << ": second 'format' line";
       std::string format, version;
       words >> format >> version;
       if (format == "ascii") {
@@ -272,6 +275,11 @@ PlyHeader ParsePlyHeader(const uint8_t* data, size_t size, const std::string& so
       const auto [ptr, ec] = std::from_chars(count.data(), count.data() + count.size(), element.count);
       if (element.name.empty() || ec != std::errc() || ptr != count.data() + count.size()) {
         THROW_DATA_ERROR(source) << "PLY header line " << line_no << ": bad element line '" << line << "'";
+      }
+      for (const PlyElement& e : header.elements) {
+        if (e.name == element.name) {
+          THROW_DATA_ERROR(source) << "PLY header line " << line_no << ": element '" << element.name << "' declared twice";
+        }
       }
       header.elements.push_back(element);
     } else if (keyword == "property") {
@@ -294,6 +302,11 @@ PlyHeader ParsePlyHeader(const uint8_t* data, size_t size, const std::string& so
       words >> prop.name;
       if (!ok || prop.name.empty()) {
         THROW_DATA_ERROR(source) << "PLY header line " << line_no << ": bad property line '" << line << "'";
+      }
+      for (const PlyProperty& q : header.elements.back().properties) {
+        if (q.name == prop.name) {
+          THROW_DATA_ERROR(source) << "PLY header line " << line_no << ": property '" << prop.name << "' declared twice";
+        }
       }
       header.elements.back().properties.push_back(prop);
     } else {

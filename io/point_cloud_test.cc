@@ -231,6 +231,17 @@ TEST(PointCloudPly, BadInput) {
   inf_ply.append(reinterpret_cast<const char*>(inf_xyz), sizeof(inf_xyz));
   std::istringstream inf_in(inf_ply);
   ExpectDataError([&] { ReadPointCloudPly(inf_in, "inf.ply"); }, "non-finite");
+  // Header duplicates (found by fuzzing: a second vertex element with other properties left
+  // normals for 4 points on a cloud of 2).
+  const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
+  std::istringstream two_elements("ply\nformat ascii 1.0\nelement vertex 1\n" + xyz +
+                                  "property float nx\nelement vertex 1\n" + xyz + "end_header\n0 0 0 1\n0 0 0\n");
+  ExpectDataError([&] { ReadPointCloudPly(two_elements, "dup.ply"); }, "element 'vertex' declared twice");
+  std::istringstream two_formats("ply\nformat ascii 1.0\nformat binary_big_endian 1.0\nelement vertex 1\n" + xyz +
+                                 "end_header\n0 0 0\n");
+  ExpectDataError([&] { ReadPointCloudPly(two_formats, "dup.ply"); }, "second 'format' line");
+  std::istringstream two_x("ply\nformat ascii 1.0\nelement vertex 1\n" + xyz + "property float x\nend_header\n0 0 0 0\n");
+  ExpectDataError([&] { ReadPointCloudPly(two_x, "dup.ply"); }, "property 'x' declared twice");
   // Attribute arrays of the wrong length are a caller error.
   PointCloud bad = RandomCloud(3, false, false, 1);
   bad.colors.resize(2);
