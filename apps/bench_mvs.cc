@@ -160,12 +160,21 @@ Input CaseInput(const std::string& path) {
 }
 
 // Median over `repeats` timed forwards of `net` (after `warmup` untimed ones); the last output.
-mvs::IGEVMVSOutput TimeRuns(mvs::IGEVMVS& net, const Input& in, int warmup, int repeats, std::vector<double>* times) {
+// Logs the stage times (wall / process CPU seconds) of every run.
+mvs::IGEVMVSOutput TimeRuns(mvs::IGEVMVS& net, const Input& in, int warmup, int repeats, std::vector<double>* times,
+                            const std::string& label) {
   for (int i = 0; i < warmup; ++i) net->forward(in.images, in.proj, in.depth_min, in.depth_max);
   mvs::IGEVMVSOutput out;
   for (int r = 0; r < repeats; ++r) {
     out = net->forward(in.images, in.proj, in.depth_min, in.depth_max);
-    times->push_back(net->timings().total);
+    const mvs::IGEVMVSTimings& t = net->timings();
+    const mvs::IGEVMVSTimings& c = net->cpu_timings();
+    times->push_back(t.total);
+    LOG_INFO << label << " run " << r + 1 << ": total " << t.total << " s (CPU " << c.total << "), features "
+             << t.features << " (" << c.features << "), cost volume " << t.cost_volume << " (" << c.cost_volume
+             << "), regularisation " << t.regularisation << " (" << c.regularisation << "), GRU iteration median "
+             << Median(t.iterations) << " (" << Median(c.iterations) << "), upsampling " << t.upsampling << " ("
+             << c.upsampling << ")";
   }
   return out;
 }
@@ -251,8 +260,8 @@ int main(int argc, char** argv) {
                "index mean (samples) |\n|---|---|---|---|---|---|---|---|---|---|\n";
       for (const Input& in : inputs) {
         std::vector<double> mode_times, ref_times;
-        const mvs::IGEVMVSOutput mode_out = TimeRuns(mode_net, in, warmup, repeats, &mode_times);
-        const mvs::IGEVMVSOutput ref_out = TimeRuns(net, in, warmup, repeats, &ref_times);
+        const mvs::IGEVMVSOutput mode_out = TimeRuns(mode_net, in, warmup, repeats, &mode_times, mode);
+        const mvs::IGEVMVSOutput ref_out = TimeRuns(net, in, warmup, repeats, &ref_times, "fp32");
         const torch::Tensor dd = (mode_out.depth - ref_out.depth).abs();
         const double samples = options.num_samples - 1;
         const torch::Tensor di = (mode_out.index - ref_out.index).abs() * samples;

@@ -100,14 +100,23 @@ std::vector<int> ParseInts(const std::string& text) {
   return out;
 }
 
-// Median over `repeats` timed forwards (after `warmup` untimed ones); the last output.
+// Median over `repeats` timed forwards (after `warmup` untimed ones); the last output. Logs the
+// stage times (wall / process CPU seconds) of every run.
 stereo::IGEVStereoOutput TimeRuns(stereo::IGEVStereo& net, const torch::Tensor& left, const torch::Tensor& right,
-                                  int warmup, int repeats, std::vector<double>* times) {
+                                  int warmup, int repeats, std::vector<double>* times, const std::string& label) {
   for (int i = 0; i < warmup; ++i) net->forward(left, right);
   stereo::IGEVStereoOutput out;
   for (int r = 0; r < repeats; ++r) {
     out = net->forward(left, right);
-    times->push_back(net->timings().total);
+    const stereo::IGEVStereoTimings& t = net->timings();
+    const stereo::IGEVStereoTimings& c = net->cpu_timings();
+    times->push_back(t.total);
+    LOG_INFO << label << " run " << r + 1 << ": total " << t.total << " s (CPU " << c.total << "), features "
+             << t.features << " (" << c.features << "), cost volume " << t.cost_volume << " (" << c.cost_volume
+             << "), aggregation " << t.aggregation << " (" << c.aggregation << "), context " << t.context << " ("
+             << c.context << "), geo volume " << t.geo_volume << " (" << c.geo_volume << "), lookup " << t.lookup
+             << " (" << c.lookup << "), update " << t.update << " (" << c.update << "), upsample " << t.upsample
+             << " (" << c.upsample << ")";
   }
   return out;
 }
@@ -218,8 +227,9 @@ int main(int argc, char** argv) {
           net->set_iterations(iters);
           mode_net->set_iterations(iters);
           std::vector<double> mode_times, ref_times;
-          const stereo::IGEVStereoOutput mode_out = TimeRuns(mode_net, pair.left, pair.right, warmup, repeats, &mode_times);
-          const stereo::IGEVStereoOutput ref_out = TimeRuns(net, pair.left, pair.right, warmup, repeats, &ref_times);
+          const stereo::IGEVStereoOutput mode_out =
+              TimeRuns(mode_net, pair.left, pair.right, warmup, repeats, &mode_times, mode);
+          const stereo::IGEVStereoOutput ref_out = TimeRuns(net, pair.left, pair.right, warmup, repeats, &ref_times, "fp32");
           const torch::Tensor diff = (mode_out.disparity - ref_out.disparity).abs();
           const double max_diff = diff.max().item<double>(), mean_diff = diff.mean().item<double>();
           char line[512];

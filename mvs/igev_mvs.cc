@@ -187,8 +187,8 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   const torch::Tensor dmin = depth_min.to(device, torch::kFloat32).reshape({batch});
   const torch::Tensor dmax = depth_max.to(device, torch::kFloat32).reshape({batch});
 
-  // ---- Features (all views as one batch, as Feature does with its view(B·V, ...)).
-  autocast.On();
+  // ---- Features (all views as one batch, as Feature does with its view(B·V, ...)). float32 in bf16
+  // mode too: measured slower in bf16 on IGEV-Stereo's identical feature network and stems.
   std::vector<torch::Tensor> features = feature->forward(imgs);
   for (size_t k = 0; k < features.size(); ++k) {
     features[k] = F32(features[k]).unflatten(0, {batch, num_views});
@@ -233,7 +233,6 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   xspx = spx->forward(xspx);
   record("hook.spx#0.out", xspx);
   const torch::Tensor spx_pred = torch::softmax(F32(xspx), 1);
-  autocast.Off();
   if (timing_) {
     timings_.features = lap();
     cpu_timings_.features = cpu_lap;

@@ -73,9 +73,9 @@ struct IGEVMVSOptions {
   bool fused_gru = true;
   // Half-width, in depth bins, of the window whose probability mass is the confidence.
   int confidence_radius = 2;
-  // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the 2-D convolution stages: the
-  // backbone, stems and matching descriptors, the hidden-state convolutions and the GRU update
-  // block. The correlation volume, the 3-D hourglass (whose oneDNN bf16 convolutions are not
+  // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the hidden-state convolutions
+  // and the GRU update block (~80% of the time). The features (measured slower in bf16), the
+  // correlation volume, the 3-D hourglass (whose oneDNN bf16 convolutions are not
   // faster here), softmax/soft-argmin, the lookups, the index accumulation and the upsampling stay
   // float32, so every output is float32. Off: the float32 path, unchanged.
   bool bf16 = false;

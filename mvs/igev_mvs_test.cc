@@ -161,8 +161,8 @@ TEST_F(IGEVMVSParity, Timm054StemVariantIsSelectableAndDistinct) {
 // ---- Opt-in inference modes (IGEVMVSOptions.bf16, adaptive_threshold).
 
 // bf16 against float32 on case_a (random fixture weights, 4 iterations), in depth samples
-// (normalised index × 63). Measured on an AVX512-BF16 CPU: max 0.025, mean 0.0042 samples (depth
-// max 0.24 of 425..935). The tolerances leave a margin of about 4× (other ISAs round bf16 in other
+// (normalised index × 63). Measured on an AVX512-BF16 CPU: max 0.018, mean 0.0041 samples (depth
+// max 0.14 of 425..935). The tolerances leave a margin of 5× (other ISAs round bf16 in other
 // orders); a broken cast (a float32 kernel reading bf16, the autocast state left on) is O(1) or more.
 constexpr double kBf16IndexMaxTol = 0.1;    // depth samples, max over pixels
 constexpr double kBf16IndexMeanTol = 0.02;  // depth samples, mean over pixels

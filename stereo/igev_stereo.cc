@@ -237,8 +237,9 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
 
   // ---- Features. In training BatchNorm sees each image's batch alone, as the two Python calls;
   // in eval the two calls are independent per sample, so one batched call gives the same numbers.
+  // The features stay float32 in bf16 mode too: measured slower in bf16 (1248x384: 2.95 s against
+  // 2.6 s; batch norms, instance norms and casts outweigh the faster convolutions).
   std::vector<torch::Tensor> features_left, features_right;
-  autocast.On();
   if (training) {
     features_left = feature->forward(image1);
     features_right = feature->forward(image2);
@@ -268,7 +269,6 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   const torch::Tensor match = desc->forward(conv->forward(torch::cat({features_left[0], features_right[0]}, 0)));
   const torch::Tensor match_left = match.narrow(0, 0, batch).to(dtype);
   const torch::Tensor match_right = match.narrow(0, batch, batch).to(dtype);
-  autocast.Off();
   features_right.clear();
   stage.Lap(&IGEVStereoTimings::features);
 

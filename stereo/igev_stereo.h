@@ -67,9 +67,9 @@ struct IGEVStereoOptions {
   bool channels_last_3d = false;
   // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
   bool fused_gru = true;
-  // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the 2-D convolution stages: the
-  // feature network, stems and matching descriptors, the context network and its zqr convolutions,
-  // and the GRU update block. The gwc and geometry volumes, the 3-D hourglass and classifier
+  // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the context network and its zqr
+  // convolutions and the GRU update block. The features (measured slower in bf16), the gwc and
+  // geometry volumes, the 3-D hourglass and classifier
   // (oneDNN's bf16 3-D convolutions are not faster here), softmax/soft-argmin, the lookups, the
   // disparity accumulation and the upsampling stay float32, so every output is float32. Unlike
   // mixed_precision (the authors' fp16 autocast, not implemented), this is CPU bf16. Off: the
