@@ -18,4 +18,7 @@ if(TARGET igev_state_dict)
     SRCS igev_mvs_test.cc
     LINK_LIBS igev_mvs_net igev_state_dict
     LABELS data)
+  igev_add_test(NAME igev_mvs_shipped_model_test CTEST_NAME mvs/shipped_model_test
+    SRCS shipped_model_test.cc
+    LINK_LIBS igev_mvs_net igev_state_dict)
 endif()

@@ -19,6 +19,7 @@ PACKAGES=(
   libcli11-dev            # command-line parsing
   libnanoflann-dev        # KD-trees for the DTU evaluation and fusion
   libembree-dev           # Embree 3 headers for the synthetic renderer (the library comes with Open3D)
+  clang libclang-rt-14-dev  # libFuzzer + ASan/UBSan runtimes for the reader fuzz targets (scripts/fuzz.sh)
   # Photographs and textures for the synthetic training data (igev_synth --texture-dir); licences in data/README.md
   mypaint-data-extras     # paper/canvas textures, CC0-1.0
   mate-backgrounds        # nature photographs, GPL-2+ (Ubuntu-Mate-* files CC-BY-SA-4.0)

@@ -179,6 +179,8 @@ void ExportCheckpoint(const std::string& input, const std::string& output, bool 
     }
     records.emplace_back(name, core::FromTorch(out));
   }
+  const std::string parent = std::filesystem::path(output).parent_path().string();
+  if (!parent.empty()) CreateDirs(parent);
   ckpt::WriteStateDict(output, records, "model");
   LOG_INFO << "Exported " << records.size() << " tensors from " << input << " to " << output
            << (fp16 ? " as float16" : "") << (kept_fp32 ? " (" + std::to_string(kept_fp32) + " kept in float32)" : "");
