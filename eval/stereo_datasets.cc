@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "io/base/check.h"
+#include "io/base/string_util.h"
 #include "io/base/file_util.h"
 #include "io/depth_io.h"
 #include "io/image_io.h"
@@ -44,28 +45,6 @@ void RequireFile(const std::string& path, const std::string& what) {
 }
 
 std::string OptionalFile(const std::string& path) { return FileExists(path) ? path : std::string(); }
-
-std::string Trim(const std::string& s) {
-  const size_t b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  const size_t e = s.find_last_not_of(" \t\r\n");
-  return s.substr(b, e - b + 1);
-}
-
-bool ParseDouble(const std::string& text, double* value) {
-  const std::string t = Trim(text);
-  if (t.empty()) return false;
-  char* end = nullptr;
-  *value = std::strtod(t.c_str(), &end);
-  return end != t.c_str() && *end == '\0' && std::isfinite(*value);
-}
-
-bool ParseInt(const std::string& text, int* value) {
-  double v = 0;
-  if (!ParseDouble(text, &v) || v != std::floor(v) || std::abs(v) > 1e9) return false;
-  *value = static_cast<int>(v);
-  return true;
-}
 
 // Round-up of a disparity bound for a listing entry.
 double MaxDispFromNdisp(int ndisp) { return ndisp > 0 ? ndisp - 1.0 : 0.0; }
