@@ -84,6 +84,7 @@ IGEVMVSImpl::IGEVMVSImpl(const IGEVMVSOptions& options) : options_(options) {
   core::UpdateBlockOptions update;
   update.cor_planes = 2 * (2 * 4 + 1) * 2;  // 2 levels × 9 taps × 2 volumes = 36
   update.fused_gru = options_.fused_gru;
+  update.winograd = options_.winograd;
   update_block = register_module("update_block", core::BasicMultiUpdateBlock(update));
   conv_hidden_1 = register_module("conv_hidden_1", Conv(d, 128, 3, 1, 1));
   conv_hidden_2 = register_module("conv_hidden_2", Conv(128, 128, 3, 2, 1));
@@ -324,30 +325,33 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
     const bool traced = trace != nullptr && (itr == 0 || itr == options_.iterations - 1);
     const std::string tag = "#" + std::to_string(itr);
     if (traced) record("hook.update_block.encoder" + tag + ".in0", disp);
+    const torch::Tensor disp_in = cl(disp);
+    torch::Tensor motion, mask_feat_4;
     autocast.On();
-    core::UpdateBlockOutput up = update_block->forward(std::move(net), {}, lookup, cl(disp));
-    net = std::move(up.net);
-    if (traced) {
-      for (size_t k = 0; k < net.size(); ++k) record("hook.update_block" + tag + ".out0." + std::to_string(k), net[k]);
-      record("hook.update_block" + tag + ".out1", up.mask_feat_4);
-      record("hook.update_block" + tag + ".out2", up.delta_disp);
-      record("hook.update_block.encoder" + tag + ".out",
-             update_block->encoder->forward(cl(disp), lookup));  // recomputed: the encoder output is internal
-    }
-    autocast.Off();
-    const torch::Tensor delta = F32(up.delta_disp);
-    disp = disp + delta;
+    net = update_block->UpdateHidden(std::move(net), {}, lookup, disp_in, traced ? &motion : nullptr);
+    const torch::Tensor delta = F32(update_block->DeltaDisp(net[0]));
     out.iterations_run = itr + 1;
     out.last_mean_update = delta.detach().abs().mean().item<double>();
     const bool converged =
         adaptive && itr + 1 >= options_.adaptive_min_iterations && out.last_mean_update < options_.adaptive_threshold;
     const bool last = itr == options_.iterations - 1 || converged;
+    // mask_feat_4 only feeds the upsampling: skipped when this iteration's prediction is not
+    // upsampled (test mode), which changes no number.
+    if (keep_all || last || traced) mask_feat_4 = F32(update_block->MaskFeatures(net[0]));
+    autocast.Off();
+    if (traced) {
+      for (size_t k = 0; k < net.size(); ++k) record("hook.update_block" + tag + ".out0." + std::to_string(k), net[k]);
+      record("hook.update_block" + tag + ".out1", mask_feat_4);
+      record("hook.update_block" + tag + ".out2", delta);
+      record("hook.update_block.encoder" + tag + ".out", motion);
+    }
+    disp = disp + delta;
     if (keep_all || last) {
       if (timing_ && last) {
         timings_.iterations.push_back(lap());
         cpu_timings_.iterations.push_back(cpu_lap);
       }
-      torch::Tensor disp_up = UpsampleDisp(disp, F32(up.mask_feat_4), stem_2x) * scale;
+      torch::Tensor disp_up = UpsampleDisp(disp, mask_feat_4, stem_2x) * scale;
       out.indices.push_back(disp_up.narrow(2, 0, height).narrow(3, 0, width));
       if (timing_ && !last) {
         timings_.iterations.push_back(lap());

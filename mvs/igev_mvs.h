@@ -71,6 +71,9 @@ struct IGEVMVSOptions {
   bool channels_last = true;
   // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
   bool fused_gru = true;
+  // With fused_gru: the update block's 3×3 convolutions on oneDNN's Winograd kernel where it
+  // applies (float32 CPU; core::WinogradConv3x3). Rounding differs by about 2e-6 relative.
+  bool winograd = true;
   // Half-width, in depth bins, of the window whose probability mass is the confidence.
   int confidence_radius = 2;
   // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the hidden-state convolutions

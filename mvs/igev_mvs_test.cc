@@ -15,6 +15,7 @@
 #include "stereo/core/cpu_allocator.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
+#include "stereo/core/winograd_conv.h"
 #include "tests/testing.h"
 
 namespace igev::mvs {
@@ -136,6 +137,15 @@ TEST_F(IGEVMVSParity, CaseBOutputs) {
     ExpectClose("pred_" + std::to_string(i), out.indices[i], fx.at("pred_" + std::to_string(i)), 1e-4, false);
   }
   ExpectClose("test_mode_out", out.index, fx.at("test_mode_out"), 1e-4, false);
+  // The default path runs the update block on oneDNN's Winograd kernel where the build has it; the
+  // direct convolutions give the same numbers to rounding, but not bit for bit (so it did run).
+  if (core::WinogradAvailable()) {
+    options.winograd = false;
+    IGEVMVS direct = LoadNet(weights, options);
+    const IGEVMVSOutput d = direct->forward(fx.at("imgs"), fx.at("proj_level_2"), fx.at("depth_min"), fx.at("depth_max"));
+    ExpectClose("test_mode_out (direct convolutions)", d.index, fx.at("test_mode_out"), 1e-4, false);
+    EXPECT_FALSE(d.index.equal(out.index)) << "the Winograd path did not change a single bit: did it run?";
+  }
 }
 
 TEST_F(IGEVMVSParity, Timm054StemVariantIsSelectableAndDistinct) {

@@ -7,6 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libtorch-dev            # LibTorch 1.13 (CPU): the networks
   libopenblas0-pthread    # makes LibTorch's matmul ~5x faster than the reference BLAS
+  libdnnl-dev             # oneDNN headers: Winograd 3x3 convolutions in the GRU (same libdnnl as LibTorch)
   colmap                  # SfM (feature extraction, matching, mapper, undistorter) on CPU
   libopencv-dev           # images, remap, undistortion, SGBM
   libeigen3-dev           # geometry

@@ -9,11 +9,12 @@
 #include "io/base/check.h"
 #include "io/base/progress.h"
 #include "stereo/core/sampling.h"
-#include "stereo/fast_ops.h"
+#include "stereo/core/fast_ops.h"
 
 namespace igev::stereo {
 namespace nn = torch::nn;
 namespace F = torch::nn::functional;
+using core::CatChannels;
 
 void IGEVStereoOptions::Check() const {
   THROW_CHECK_GE(iterations, 1) << "IGEVStereoOptions.iterations";
@@ -126,6 +127,7 @@ IGEVStereoImpl::IGEVStereoImpl(const IGEVStereoOptions& options) : options_(opti
   update.hidden_dims = hd;
   update.n_gru_layers = options_.n_gru_layers;
   update.fused_gru = options_.fused_gru;
+  update.winograd = options_.winograd;
   update_block = register_module("update_block", core::BasicMultiUpdateBlock(update));
   context_zqr_convs = register_module("context_zqr_convs", nn::ModuleList());
   for (int i = 0; i < options_.n_gru_layers; ++i) context_zqr_convs->push_back(Conv(context_dims[i], hd[i] * 3, 3, 1, 1));
@@ -157,41 +159,6 @@ torch::Tensor IGEVStereoImpl::UpsampleDisp(const torch::Tensor& disp, const torc
   const torch::Tensor xspx = spx_2_gru->forward(mask_feat_4, stem_2x);
   const torch::Tensor spx_pred = torch::softmax(spx_gru->forward(xspx), 1);
   return core::ContextUpsample(disp * 4., spx_pred).unsqueeze(1);
-}
-
-std::vector<torch::Tensor> IGEVStereoImpl::UpdateFast(std::vector<torch::Tensor> net,
-                                                      const std::vector<core::GruContext>& context,
-                                                      const torch::Tensor& corr, const torch::Tensor& disp,
-                                                      torch::Tensor* motion_out) {
-  // core::BasicMultiUpdateBlockImpl::forward (update=false) step by step, with the GRU inputs
-  // assembled by CatChannels and the fused gates; the order of operations is the same.
-  core::BasicMultiUpdateBlockImpl& ub = *update_block;
-  const int n = options_.n_gru_layers;
-  if (n == 3) net[2] = ub.gru16->ForwardFused(net[2], context[2], {core::Pool2x(net[1])});
-  if (n >= 2) {
-    if (n > 2) {
-      net[1] = ub.gru08->ForwardFused(net[1], context[1], {CatChannels({core::Pool2x(net[0]), core::Interp(net[2], net[1])})});
-    } else {
-      net[1] = ub.gru08->ForwardFused(net[1], context[1], {core::Pool2x(net[0])});
-    }
-  }
-  // BasicMotionEncoder: [relu(conv(cat(cor, disp_feat))) (127), disp] (128).
-  core::BasicMotionEncoderImpl& enc = *ub.encoder;
-  torch::Tensor cor = enc.convc1->forward(corr).relu_();
-  cor = enc.convc2->forward(cor).relu_();
-  torch::Tensor dsp = enc.convd1->forward(disp).relu_();
-  dsp = enc.convd2->forward(dsp).relu_();
-  const torch::Tensor features = enc.conv->forward(CatChannels({cor, dsp})).relu_();
-  torch::Tensor x;
-  if (n > 1) {
-    x = CatChannels({features, disp, core::Interp(net[1], net[0])});
-    if (motion_out != nullptr) *motion_out = x.narrow(1, 0, features.size(1) + 1);
-  } else {
-    x = CatChannels({features, disp});
-    if (motion_out != nullptr) *motion_out = x;
-  }
-  net[0] = ub.gru04->ForwardFused(net[0], context[0], {x});
-  return net;
 }
 
 IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch::Tensor& right, bool test_mode,
@@ -355,26 +322,17 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
     const torch::Tensor disp_in = cl(disp);
     torch::Tensor delta_disp, mask_feat_4, motion;
     autocast.On();
-    if (options_.fused_gru && core::InPlaceAllowed()) {
-      net_list = UpdateFast(std::move(net_list), context, geo_feat, disp_in, &motion);
-    } else {
-      core::UpdateBlockOutput up = update_block->forward(std::move(net_list), context, geo_feat, disp_in,
-                                                         /*iter04=*/true, /*iter08=*/n_layers >= 2,
-                                                         /*iter16=*/n_layers == 3, /*update=*/false);
-      net_list = std::move(up.net);
-      // The encoder output is internal to the update block: recomputed for the trace.
-      if (traced) motion = update_block->encoder->forward(disp_in, geo_feat);
-    }
+    net_list = update_block->UpdateHidden(std::move(net_list), context, geo_feat, disp_in, traced ? &motion : nullptr);
     // The update block's heads; mask_feat_4 only feeds the upsampling, so it is skipped when the
     // prediction of this iteration is not upsampled (test mode), which changes no number.
-    delta_disp = F32(update_block->disp_head->forward(net_list[0]));
+    delta_disp = F32(update_block->DeltaDisp(net_list[0]));
     out.iterations_run = itr + 1;
     out.last_mean_update = 4.0 * delta_disp.detach().abs().mean().item<double>();
     const bool converged =
         adaptive && itr + 1 >= options_.adaptive_min_iterations && out.last_mean_update < options_.adaptive_threshold;
     const bool last = itr == iters - 1 || converged;
     const bool upsample = keep_all || last;
-    if (upsample || traced) mask_feat_4 = F32(update_block->mask_feat_4->forward(net_list[0]));
+    if (upsample || traced) mask_feat_4 = F32(update_block->MaskFeatures(net_list[0]));
     autocast.Off();
     if (traced) {
       for (size_t k = 0; k < net_list.size(); ++k) {

@@ -67,6 +67,9 @@ struct IGEVStereoOptions {
   bool channels_last_3d = false;
   // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
   bool fused_gru = true;
+  // With fused_gru: the update block's 3×3 convolutions on oneDNN's Winograd kernel where it
+  // applies (float32 CPU; core::WinogradConv3x3). Rounding differs by about 2e-6 relative.
+  bool winograd = true;
   // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the context network and its zqr
   // convolutions and the GRU update block. The features (measured slower in bf16), the gwc and
   // geometry volumes, the 3-D hourglass and classifier
@@ -153,9 +156,6 @@ class IGEVStereoImpl : public torch::nn::Module {
   torch::nn::Conv3d classifier{nullptr};
 
  private:
-  // Inference schedule of the update block (hidden states only; see the .cc).
-  std::vector<torch::Tensor> UpdateFast(std::vector<torch::Tensor> net, const std::vector<core::GruContext>& context,
-                                        const torch::Tensor& corr, const torch::Tensor& disp, torch::Tensor* motion_out);
   torch::Tensor UpsampleDisp(const torch::Tensor& disp, const torch::Tensor& mask_feat_4, const torch::Tensor& stem_2x);
   IGEVStereoOptions options_;
   IGEVStereoTimings timings_;

@@ -20,6 +20,7 @@
 #include "stereo/core/module_util.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
+#include "stereo/core/winograd_conv.h"
 #include "stereo/igev_stereo.h"
 #include "tests/testing.h"
 
@@ -195,6 +196,16 @@ TEST_F(IGEVStereoParity, CaseBOutputs) {
     ExpectClose("pred_" + std::to_string(i), out.disparities[i], fx.at("pred_" + std::to_string(i)), kDisparityTol, false);
   }
   ExpectClose("test_mode_out", out.disparity, fx.at("test_mode_out"), kDisparityTol, false);
+  // The default path runs the update block on oneDNN's Winograd kernel where the build has it; the
+  // direct convolutions give the same numbers to rounding, but not bit for bit (so it did run).
+  if (core::WinogradAvailable()) {
+    IGEVStereoOptions direct_options = options;
+    direct_options.winograd = false;
+    IGEVStereo direct = LoadNet(weights, direct_options);
+    const IGEVStereoOutput d = direct->forward(fx.at("left"), fx.at("right"));
+    ExpectClose("test_mode_out (direct convolutions)", d.disparity, fx.at("test_mode_out"), kDisparityTol, false);
+    EXPECT_FALSE(d.disparity.equal(out.disparity)) << "the Winograd path did not change a single bit: did it run?";
+  }
   // Train-mode output of an eval-mode network gives the initial disparity as well.
   const IGEVStereoOutput train_out = net->forward(fx.at("left"), fx.at("right"), /*test_mode=*/false);
   ExpectClose("init_disp", train_out.init_disparity, fx.at("init_disp"), kDisparityTol, false);

@@ -1,7 +1,6 @@
 # igev_stereo_net: the IGEV-Stereo network (LibTorch + standard library + igev_core only).
 igev_add_library(NAME igev_stereo_net
   SRCS
-    fast_ops.h fast_ops.cc
     stereo_modules.h stereo_modules.cc
     igev_stereo.h igev_stereo.cc
   PUBLIC_LINK_LIBS igev_core)

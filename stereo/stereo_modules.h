@@ -13,7 +13,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "stereo/fast_ops.h"
+#include "stereo/core/fast_ops.h"
 
 namespace igev::stereo {
 
@@ -34,7 +34,7 @@ class ResidualBlockImpl : public torch::nn::Module {
 
  private:
   torch::nn::Conv2d downsample_conv_{nullptr};  // = downsample[0] (not registered twice)
-  FoldedConvBatchNorm fold1_, fold2_, fold3_;
+  core::FoldedConvBatchNorm fold1_, fold2_, fold3_;
 };
 TORCH_MODULE(ResidualBlock);
 
@@ -59,7 +59,7 @@ class MultiBasicEncoderImpl : public torch::nn::Module {
   torch::nn::ModuleList outputs04{nullptr}, outputs08{nullptr}, outputs16{nullptr};
 
  private:
-  FoldedConvBatchNorm fold1_;
+  core::FoldedConvBatchNorm fold1_;
 };
 TORCH_MODULE(MultiBasicEncoder);
 

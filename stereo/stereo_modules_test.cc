@@ -9,7 +9,6 @@
 
 #include "io/base/check.h"
 #include "stereo/core/module_util.h"
-#include "stereo/fast_ops.h"
 #include "stereo/stereo_modules.h"
 #include "tests/testing.h"
 
@@ -177,39 +176,6 @@ TEST(MultiBasicEncoder, OutputsThreeLevels) {
   EXPECT_EQ(out[1][1].sizes(), (std::vector<int64_t>{1, 128, 8, 12}));
   EXPECT_EQ(out[2][0].sizes(), (std::vector<int64_t>{1, 128, 4, 6}));
   EXPECT_EQ(cnet->forward(torch::randn({1, 3, 64, 96}), 2).size(), 2u);
-}
-
-
-TEST(FastOps, CatChannelsEqualsCat) {
-  const auto cl = torch::MemoryFormat::ChannelsLast;
-  const torch::Tensor a = torch::randn({2, 5, 3, 4}).contiguous(cl);
-  const torch::Tensor b = torch::randn({2, 1, 3, 4});
-  const torch::Tensor c = torch::randn({2, 7, 3, 4}).contiguous(cl);
-  const torch::Tensor out = CatChannels({a, b, c});
-  EXPECT_TRUE(out.is_contiguous(cl));
-  EXPECT_TRUE(out.equal(torch::cat({a, b, c}, 1)));
-  EXPECT_TRUE(CatChannels({b, a}).equal(torch::cat({b, a}, 1)));
-  EXPECT_THROW(CatChannels({a, torch::zeros({2, 1, 3, 5})}), igev::Error);
-}
-
-TEST(FastOps, FoldedConvBatchNormEqualsConvThenNorm) {
-  torch::nn::Conv2d conv(torch::nn::Conv2dOptions(6, 8, 3).stride(2).padding(1));
-  torch::nn::BatchNorm2d bn(8);
-  {
-    torch::NoGradGuard no_grad;
-    bn->running_mean.normal_();
-    bn->running_var.uniform_(0.5, 2.0);
-    bn->weight.normal_();
-    bn->bias.normal_();
-  }
-  bn->eval();
-  torch::NoGradGuard no_grad;
-  const torch::Tensor x = torch::randn({2, 6, 9, 11}).contiguous(torch::MemoryFormat::ChannelsLast);
-  FoldedConvBatchNorm folded;
-  EXPECT_LT(MaxAbsDiff(folded.Forward(x, conv, bn), bn->forward(conv->forward(x))), 1e-5);
-  // A changed statistic (e.g. a checkpoint loaded later) is picked up.
-  bn->running_mean.add_(3.0);
-  EXPECT_LT(MaxAbsDiff(folded.Forward(x, conv, bn), bn->forward(conv->forward(x))), 1e-5);
 }
 
 TEST(ResidualBlock, FoldedInferenceEqualsTheModules) {

@@ -14,8 +14,15 @@ igev_add_library(NAME igev_core
     runtime.h runtime.cc
     cpu_allocator.h cpu_allocator.cc
     module_util.h module_util.cc
+    fast_ops.h fast_ops.cc
+    winograd_conv.h winograd_conv.cc
   PUBLIC_LINK_LIBS igev_base ${TORCH_LIBRARIES} ${IGEV_CORE_STATE_DICT_LIB})
 
 igev_add_test(NAME igev_core_layers_test CTEST_NAME stereo/core/layers_test
   SRCS layers_test.cc
   LINK_LIBS igev_core)
+if(TARGET DNNL::dnnl)
+  # Only winograd_conv.cc includes oneDNN (see its header).
+  target_link_libraries(igev_core PRIVATE DNNL::dnnl)
+  target_compile_definitions(igev_core PRIVATE IGEV_HAVE_ONEDNN)
+endif()

@@ -4,17 +4,96 @@
 #include "io/base/check.h"
 #include "stereo/core/cpu_allocator.h"
 #include "stereo/core/extractor.h"
+#include "stereo/core/fast_ops.h"
 #include "stereo/core/module_util.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/sampling.h"
 #include "stereo/core/submodule.h"
 #include "stereo/core/update.h"
+#include "stereo/core/winograd_conv.h"
 #include "tests/testing.h"
 
 namespace igev::core {
 namespace {
 
 float MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<float>(); }
+
+TEST(FastOps, CatChannelsEqualsCat) {
+  const auto cl = torch::MemoryFormat::ChannelsLast;
+  const torch::Tensor a = torch::randn({2, 5, 3, 4}).contiguous(cl);
+  const torch::Tensor b = torch::randn({2, 1, 3, 4});
+  const torch::Tensor c = torch::randn({2, 7, 3, 4}).contiguous(cl);
+  const torch::Tensor out = CatChannels({a, b, c});
+  EXPECT_TRUE(out.is_contiguous(cl));
+  EXPECT_TRUE(out.equal(torch::cat({a, b, c}, 1)));
+  EXPECT_TRUE(CatChannels({b, a}).equal(torch::cat({b, a}, 1)));
+  EXPECT_THROW(CatChannels({a, torch::zeros({2, 1, 3, 5})}), igev::Error);
+}
+
+TEST(FastOps, FoldedConvBatchNormEqualsConvThenNorm) {
+  torch::nn::Conv2d conv(torch::nn::Conv2dOptions(6, 8, 3).stride(2).padding(1));
+  torch::nn::BatchNorm2d bn(8);
+  {
+    torch::NoGradGuard no_grad;
+    bn->running_mean.normal_();
+    bn->running_var.uniform_(0.5, 2.0);
+    bn->weight.normal_();
+    bn->bias.normal_();
+  }
+  bn->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::randn({2, 6, 9, 11}).contiguous(torch::MemoryFormat::ChannelsLast);
+  FoldedConvBatchNorm folded;
+  EXPECT_LT(MaxAbsDiff(folded.Forward(x, conv, bn), bn->forward(conv->forward(x))), 1e-5);
+  // A changed statistic (e.g. a checkpoint loaded later) is picked up.
+  bn->running_mean.add_(3.0);
+  EXPECT_LT(MaxAbsDiff(folded.Forward(x, conv, bn), bn->forward(conv->forward(x))), 1e-5);
+}
+
+TEST(WinogradConv3x3, EqualsDirectConvolutionAndTracksWeights) {
+  if (!WinogradAvailable()) GTEST_SKIP() << "built without oneDNN (libdnnl-dev) or the CPU lacks AVX-512";
+  torch::NoGradGuard no_grad;
+  const auto cl = torch::MemoryFormat::ChannelsLast;
+  // 40 output channels: padded to 48 inside, narrowed back. Input in both memory formats.
+  torch::Tensor w = torch::randn({40, 32, 3, 3}) * 0.1;
+  const torch::Tensor b = torch::randn({40});
+  const torch::Tensor x = torch::randn({2, 32, 13, 21});
+  WinogradConv3x3 conv;
+  for (const torch::Tensor& input : {x, x.contiguous(cl)}) {
+    const torch::Tensor direct = torch::conv2d(input, w, b, 1, 1);
+    const torch::Tensor fast = conv.Forward(input, w, b);
+    EXPECT_TRUE(conv.last_used_winograd());
+    ASSERT_EQ(fast.sizes(), direct.sizes());
+    EXPECT_LT(MaxAbsDiff(fast, direct), 2e-5 * direct.abs().max().item<float>());
+  }
+  // Weights changed in place (a checkpoint loaded later): the cached Winograd weights follow.
+  w.mul_(-2);
+  EXPECT_LT(MaxAbsDiff(conv.Forward(x, w, b), torch::conv2d(x, w, b, 1, 1)), 1e-4);
+  // No bias; a smaller map (the cache is rebuilt for the new shape).
+  const torch::Tensor x2 = torch::randn({1, 32, 5, 6});
+  EXPECT_LT(MaxAbsDiff(conv.Forward(x2, w, {}), torch::conv2d(x2, w, {}, 1, 1)), 1e-4);
+}
+
+TEST(WinogradConv3x3, FallsBackToTorchWhereTheKernelDoesNotApply) {
+  const torch::Tensor w = torch::randn({16, 8, 3, 3});
+  const torch::Tensor x = torch::randn({1, 8, 6, 7});
+  WinogradConv3x3 conv;
+  {
+    torch::NoGradGuard no_grad;
+    // 8 input channels (not a multiple of 16), and the explicit off switch.
+    EXPECT_TRUE(conv.Forward(x, w, {}).equal(torch::conv2d(x, w, {}, 1, 1)));
+    EXPECT_FALSE(conv.last_used_winograd());
+    const torch::Tensor w16 = torch::randn({16, 16, 3, 3});
+    const torch::Tensor x16 = torch::randn({1, 16, 6, 7});
+    EXPECT_TRUE(conv.Forward(x16, w16, {}, /*enabled=*/false).equal(torch::conv2d(x16, w16, {}, 1, 1)));
+    EXPECT_FALSE(conv.last_used_winograd());
+  }
+  // Autograd: gradients must flow, so LibTorch's convolution runs.
+  const torch::Tensor w16 = torch::randn({16, 16, 3, 3}, torch::requires_grad());
+  const torch::Tensor y = conv.Forward(torch::randn({1, 16, 6, 7}), w16, {});
+  EXPECT_FALSE(conv.last_used_winograd());
+  EXPECT_TRUE(y.requires_grad());
+}
 
 TEST(Sampling, BilinearSampler1DInterpolatesWithZerosOutside) {
   // v = [1, 2, ..., 8]; x = −0.5 gives 0.5·v[0], x = 7.5 gives 0.5·v[7] (reference §1), x = 2.25

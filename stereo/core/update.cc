@@ -1,6 +1,7 @@
 #include "stereo/core/update.h"
 
 #include "io/base/check.h"
+#include "stereo/core/fast_ops.h"
 #include "stereo/core/sampling.h"
 #include "stereo/core/submodule.h"
 
@@ -45,7 +46,7 @@ void ConvGRUImpl::RefreshFusedWeights() {
                                              convz->bias,   convr->bias,   convq->bias};
   std::vector<int64_t> versions;
   for (const torch::Tensor& p : params) {
-    versions.push_back(static_cast<int64_t>(p._version()));
+    versions.push_back(TensorVersion(p));
     versions.push_back(reinterpret_cast<int64_t>(p.data_ptr()));
   }
   if (w_x_.defined() && versions == weight_versions_ && w_x_.device() == params[0].device() &&
@@ -66,14 +67,16 @@ void ConvGRUImpl::RefreshFusedWeights() {
 }
 
 torch::Tensor ConvGRUImpl::ForwardFused(const torch::Tensor& h, const GruContext& c,
-                                        const std::vector<torch::Tensor>& x_list) {
+                                        const std::vector<torch::Tensor>& x_list, bool winograd) {
   RefreshFusedWeights();
   const int64_t hd = hidden_dim_;
-  const auto conv = [&](const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b) {
+  const auto conv = [&](WinogradConv3x3& site, const torch::Tensor& x, const torch::Tensor& w, const torch::Tensor& b) {
+    if (winograd && padding_ == 1) return site.Forward(x, w, b);
     return F::conv2d(x, w, F::Conv2dFuncOptions().bias(b).padding(padding_));
   };
-  const torch::Tensor xc = conv(Cat(x_list), w_x_, b_x_);  // (B, 3·hd, H, W): z | r | q parts of x
-  const torch::Tensor hc = conv(h, w_hzr_, {});            // (B, 2·hd, H, W): z | r parts of h
+  // (B, 3·hd, H, W): z | r | q parts of x, and (B, 2·hd, H, W): z | r parts of h.
+  const torch::Tensor xc = conv(wino_x_, x_list.size() == 1 ? x_list[0] : CatChannels(x_list), w_x_, b_x_);
+  const torch::Tensor hc = conv(wino_hzr_, h, w_hzr_, {});
   torch::Tensor z = xc.narrow(1, 0, hd) + hc.narrow(1, 0, hd);
   torch::Tensor r = xc.narrow(1, hd, hd) + hc.narrow(1, hd, hd);
   if (c.defined()) {
@@ -82,7 +85,7 @@ torch::Tensor ConvGRUImpl::ForwardFused(const torch::Tensor& h, const GruContext
   }
   z.sigmoid_();
   r.sigmoid_();
-  torch::Tensor q = conv(r.mul_(h), w_hq_, {}).add_(xc.narrow(1, 2 * hd, hd));
+  torch::Tensor q = conv(wino_hq_, r.mul_(h), w_hq_, {}).add_(xc.narrow(1, 2 * hd, hd));
   if (c.defined()) q.add_(c.cq);
   q.tanh_();
   // (1 − z)·h + z·q = h + z·(q − h)
@@ -106,12 +109,25 @@ torch::Tensor BasicMotionEncoderImpl::forward(const torch::Tensor& disp, const t
   return torch::cat({out, disp}, 1);
 }
 
+torch::Tensor BasicMotionEncoderImpl::ForwardFeatures(const torch::Tensor& disp, const torch::Tensor& corr,
+                                                      bool winograd) {
+  torch::Tensor cor = convc1->forward(corr).relu_();
+  cor = wino_c2_.Forward(cor, convc2->weight, convc2->bias, winograd).relu_();
+  torch::Tensor disp_ = convd1->forward(disp).relu_();
+  disp_ = wino_d2_.Forward(disp_, convd2->weight, convd2->bias, winograd).relu_();
+  return wino_conv_.Forward(CatChannels({cor, disp_}), conv->weight, conv->bias, winograd).relu_();
+}
+
 DispHeadImpl::DispHeadImpl(int64_t input_dim, int64_t hidden_dim, int64_t output_dim) {
   conv1 = register_module("conv1", Conv(input_dim, hidden_dim, 3, 1));
   conv2 = register_module("conv2", Conv(hidden_dim, output_dim, 3, 1));
 }
 
 torch::Tensor DispHeadImpl::forward(const torch::Tensor& x) { return conv2->forward(Relu_(conv1->forward(x))); }
+
+torch::Tensor DispHeadImpl::ForwardWinograd(const torch::Tensor& x) {
+  return conv2->forward(Relu_(wino_conv1_.Forward(x, conv1->weight, conv1->bias)));
+}
 
 BasicMultiUpdateBlockImpl::BasicMultiUpdateBlockImpl(const UpdateBlockOptions& options) : options_(options) {
   THROW_CHECK(options.n_gru_layers >= 1 && options.n_gru_layers <= 3) << "n_gru_layers must be 1..3";
@@ -130,6 +146,50 @@ torch::Tensor BasicMultiUpdateBlockImpl::Gru(ConvGRU& gru, const torch::Tensor& 
                                              const std::vector<torch::Tensor>& x) {
   if (options_.fused_gru && InPlaceAllowed()) return gru->ForwardFused(h, c, x);
   return gru->forward(h, c, x);
+}
+
+bool BasicMultiUpdateBlockImpl::FastPath() const { return options_.fused_gru && InPlaceAllowed(); }
+
+std::vector<torch::Tensor> BasicMultiUpdateBlockImpl::UpdateHidden(std::vector<torch::Tensor> net,
+                                                                   const std::vector<GruContext>& context,
+                                                                   const torch::Tensor& corr, const torch::Tensor& disp,
+                                                                   torch::Tensor* motion_out) {
+  const int n = options_.n_gru_layers;
+  if (!FastPath()) {
+    if (motion_out != nullptr) *motion_out = encoder->forward(disp, corr);
+    return forward(std::move(net), context, corr, disp, true, true, true, /*update=*/false).net;
+  }
+  THROW_CHECK_GE(static_cast<int>(net.size()), n) << "update block needs one hidden state per GRU level";
+  THROW_CHECK(context.empty() || static_cast<int>(context.size()) >= n) << "context must be empty or one per level";
+  // forward() step by step, in the same order of operations.
+  const bool wino = options_.winograd;
+  const GruContext none;
+  auto ctx = [&](int i) -> const GruContext& { return context.empty() ? none : context[i]; };
+  if (n == 3) net[2] = gru16->ForwardFused(net[2], ctx(2), {Pool2x(net[1])}, wino);
+  if (n >= 2) {
+    if (n > 2) {
+      net[1] = gru08->ForwardFused(net[1], ctx(1), {CatChannels({Pool2x(net[0]), Interp(net[2], net[1])})}, wino);
+    } else {
+      net[1] = gru08->ForwardFused(net[1], ctx(1), {Pool2x(net[0])}, wino);
+    }
+  }
+  // BasicMotionEncoder: [relu(conv(cat(cor, disp_feat))) (127), disp] (128), then the 1/8 state.
+  const torch::Tensor features = encoder->ForwardFeatures(disp, corr, wino);
+  const torch::Tensor x =
+      n > 1 ? CatChannels({features, disp, Interp(net[1], net[0])}) : CatChannels({features, disp});
+  if (motion_out != nullptr) *motion_out = x.narrow(1, 0, features.size(1) + 1);
+  net[0] = gru04->ForwardFused(net[0], ctx(0), {x}, wino);
+  return net;
+}
+
+torch::Tensor BasicMultiUpdateBlockImpl::DeltaDisp(const torch::Tensor& net04) {
+  return FastPath() && options_.winograd ? disp_head->ForwardWinograd(net04) : disp_head->forward(net04);
+}
+
+torch::Tensor BasicMultiUpdateBlockImpl::MaskFeatures(const torch::Tensor& net04) {
+  if (!FastPath() || !options_.winograd) return mask_feat_4->forward(net04);
+  const auto* conv = mask_feat_4->ptr(0)->as<nn::Conv2dImpl>();
+  return wino_mask_.Forward(net04, conv->weight, conv->bias).relu_();
 }
 
 UpdateBlockOutput BasicMultiUpdateBlockImpl::forward(std::vector<torch::Tensor> net,

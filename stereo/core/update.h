@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "stereo/core/winograd_conv.h"
+
 namespace igev::core {
 
 // The context terms of one ConvGRU (Stereo): cz, cr, cq, each (B, hidden, H, W), added before the
@@ -30,9 +32,12 @@ class ConvGRUImpl : public torch::nn::Module {
   // Inference fast path (autograd off). Splitting every gate's weights into the part that reads h
   // and the part that reads x turns the five convolutions over concatenated inputs into three
   // (x → z|r|q, h → z|r, r·h → q) and avoids the concatenations of [h, x] and [r·h, x]. Mathematically
-  // identical to forward(); rounding differs at the 1e-7 relative level. The fused weights are cached
-  // and rebuilt when a parameter changes version (e.g. after loading a checkpoint).
-  torch::Tensor ForwardFused(const torch::Tensor& h, const GruContext& context, const std::vector<torch::Tensor>& x_list);
+  // identical to forward(); rounding differs at the 1e-7 relative level (about 2e-6 with
+  // `winograd`, which runs the three convolutions on oneDNN's Winograd kernel when it applies). The
+  // fused weights are cached and rebuilt when a parameter changes version (e.g. after loading a
+  // checkpoint).
+  torch::Tensor ForwardFused(const torch::Tensor& h, const GruContext& context, const std::vector<torch::Tensor>& x_list,
+                             bool winograd = false);
 
   torch::nn::Conv2d convz{nullptr}, convr{nullptr}, convq{nullptr};
 
@@ -42,6 +47,7 @@ class ConvGRUImpl : public torch::nn::Module {
   int64_t padding_;
   torch::Tensor w_x_, b_x_, w_hzr_, w_hq_;  // fused weights (see ForwardFused)
   std::vector<int64_t> weight_versions_;
+  WinogradConv3x3 wino_x_, wino_hzr_, wino_hq_;
 };
 TORCH_MODULE(ConvGRU);
 
@@ -54,7 +60,14 @@ class BasicMotionEncoderImpl : public torch::nn::Module {
   explicit BasicMotionEncoderImpl(int64_t cor_planes);
   torch::Tensor forward(const torch::Tensor& disp, const torch::Tensor& corr);
 
+  // Inference (autograd off): the 127 feature channels of forward(), before disp is appended,
+  // with in-place ReLUs and, with `winograd`, the 3×3 convolutions on oneDNN's Winograd kernel.
+  torch::Tensor ForwardFeatures(const torch::Tensor& disp, const torch::Tensor& corr, bool winograd);
+
   torch::nn::Conv2d convc1{nullptr}, convc2{nullptr}, convd1{nullptr}, convd2{nullptr}, conv{nullptr};
+
+ private:
+  WinogradConv3x3 wino_c2_, wino_d2_, wino_conv_;
 };
 TORCH_MODULE(BasicMotionEncoder);
 
@@ -63,8 +76,13 @@ class DispHeadImpl : public torch::nn::Module {
  public:
   DispHeadImpl(int64_t input_dim = 128, int64_t hidden_dim = 256, int64_t output_dim = 1);
   torch::Tensor forward(const torch::Tensor& x);
+  // forward() with conv1 on oneDNN's Winograd kernel where it applies (inference only).
+  torch::Tensor ForwardWinograd(const torch::Tensor& x);
 
   torch::nn::Conv2d conv1{nullptr}, conv2{nullptr};
+
+ private:
+  WinogradConv3x3 wino_conv1_;
 };
 TORCH_MODULE(DispHead);
 
@@ -77,6 +95,9 @@ struct UpdateBlockOptions {
   int n_gru_layers = 3;
   // Use ConvGRU::ForwardFused when autograd is off (same result to rounding, faster).
   bool fused_gru = true;
+  // On the inference path, run the 3×3 convolutions on oneDNN's Winograd kernel where it applies
+  // (core::WinogradConv3x3: float32 CPU, no autocast; about 2e-6 relative rounding difference).
+  bool winograd = true;
 };
 
 // What BasicMultiUpdateBlock returns: the updated hidden states, the 1/4-res mask features of
@@ -101,6 +122,19 @@ class BasicMultiUpdateBlockImpl : public torch::nn::Module {
                             const torch::Tensor& corr, const torch::Tensor& disp, bool iter04 = true,
                             bool iter08 = true, bool iter16 = true, bool update = true);
 
+  // The inference path used by both networks when autograd is off: forward(update=false) with every
+  // GRU level updated, the fused gates, each GRU input concatenated once, and Winograd convolutions
+  // (options.winograd). Falls back to forward() when in-place ops are not allowed or fused_gru is
+  // off. motion_out, if given, receives the motion encoder's output (B,128,h,w), for traces.
+  std::vector<torch::Tensor> UpdateHidden(std::vector<torch::Tensor> net, const std::vector<GruContext>& context,
+                                          const torch::Tensor& corr, const torch::Tensor& disp,
+                                          torch::Tensor* motion_out = nullptr);
+  // The heads on the updated net[0]: the disparity/index update (disp_head) and the mask features
+  // (mask_feat_4), on the same inference path as UpdateHidden. Test-mode callers compute the mask
+  // features only in iterations whose prediction they upsample.
+  torch::Tensor DeltaDisp(const torch::Tensor& net04);
+  torch::Tensor MaskFeatures(const torch::Tensor& net04);
+
   BasicMotionEncoder encoder{nullptr};
   ConvGRU gru04{nullptr}, gru08{nullptr}, gru16{nullptr};
   DispHead disp_head{nullptr};
@@ -108,7 +142,9 @@ class BasicMultiUpdateBlockImpl : public torch::nn::Module {
 
  private:
   torch::Tensor Gru(ConvGRU& gru, const torch::Tensor& h, const GruContext& c, const std::vector<torch::Tensor>& x);
+  bool FastPath() const;
   UpdateBlockOptions options_;
+  WinogradConv3x3 wino_mask_;
 };
 TORCH_MODULE(BasicMultiUpdateBlock);
 

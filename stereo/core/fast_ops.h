@@ -7,7 +7,12 @@
 #include <cstdint>
 #include <vector>
 
-namespace igev::stereo {
+namespace igev::core {
+
+// t's version counter (bumped by every in-place change), for caches of derived weights. Inference
+// tensors (made under InferenceMode, e.g. a network loaded there) have none; they count as version
+// 0, and the caches also key on the storage.
+int64_t TensorVersion(const torch::Tensor& t);
 
 // torch::cat(parts, 1) for (B, C_i, H, W) maps, written into one preallocated tensor in the memory
 // format of parts[0]. LibTorch 1.13's cat along the channel axis of channels-last tensors takes a
@@ -29,4 +34,4 @@ class FoldedConvBatchNorm {
   std::vector<int64_t> key_;
 };
 
-}  // namespace igev::stereo
+}  // namespace igev::core

@@ -1,9 +1,11 @@
-#include "stereo/fast_ops.h"
+#include "stereo/core/fast_ops.h"
 
 #include "io/base/check.h"
 
-namespace igev::stereo {
+namespace igev::core {
 namespace F = torch::nn::functional;
+
+int64_t TensorVersion(const torch::Tensor& t) { return t.is_inference() ? 0 : static_cast<int64_t>(t._version()); }
 
 torch::Tensor CatChannels(const std::vector<torch::Tensor>& parts) {
   THROW_CHECK(!parts.empty()) << "CatChannels: nothing to concatenate";
@@ -33,7 +35,7 @@ void FoldedConvBatchNorm::Refresh(const torch::nn::Conv2d& conv, const torch::nn
   if (conv->bias.defined()) tensors.push_back(conv->bias);
   std::vector<int64_t> key;
   for (const torch::Tensor& t : tensors) {
-    key.push_back(static_cast<int64_t>(t._version()));
+    key.push_back(TensorVersion(t));
     key.push_back(reinterpret_cast<int64_t>(t.data_ptr()));
   }
   key.push_back(static_cast<int64_t>(x.suggest_memory_format()));
@@ -64,4 +66,4 @@ torch::Tensor FoldedConvBatchNorm::Forward(const torch::Tensor& x, const torch::
                        .groups(o.groups()));
 }
 
-}  // namespace igev::stereo
+}  // namespace igev::core
