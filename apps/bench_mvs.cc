@@ -41,6 +41,7 @@
 #include "mvs/igev_mvs.h"
 #include "stereo/core/cpu_allocator.h"
 #include "stereo/core/runtime.h"
+#include "stereo/core/winograd_conv.h"
 #include "stereo/core/state_dict.h"
 
 namespace {
@@ -194,6 +195,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "CPU threads (0: all cores)");
   app.add_option("--weights", weights, "Checkpoint to load (default: seeded random weights; speed is the same)");
   app.add_flag("--reference", reference, "Python-like paths: NCHW, grid_sample warping, unfused GRU");
+  bool no_winograd = false;
+  app.add_flag("--no-winograd", no_winograd, "Direct convolutions in the update block (LibTorch's), not oneDNN's Winograd kernel");
   app.add_flag("--system-allocator", system_allocator, "Keep LibTorch's default CPU allocator (no block caching)");
   app.add_option("--json", json_path, "Also write the results as JSON here");
   std::string case_path;
@@ -215,9 +218,11 @@ int main(int argc, char** argv) {
     torch::manual_seed(0);
     mvs::IGEVMVSOptions options;
     options.iterations = iters;
+    if (no_winograd) options.winograd = false;
     if (reference) {
       options.channels_last = false;
       options.fused_gru = false;
+      options.winograd = false;
       options.cost_volume = mvs::CostVolumeMode::kReference;
     }
     mvs::IGEVMVS net(options);
@@ -353,6 +358,7 @@ int main(int argc, char** argv) {
                         {"repeats", repeats},
                         {"threads", num_threads},
                         {"reference_paths", reference},
+                        {"winograd", !reference && !no_winograd && core::WinogradAvailable()},
                         {"caching_allocator", !system_allocator},
                         {"total_s", Median(total)},
                         {"total_runs_s", total},

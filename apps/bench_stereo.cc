@@ -41,6 +41,7 @@
 #include "io/base/progress.h"
 #include "stereo/core/cpu_allocator.h"
 #include "stereo/core/runtime.h"
+#include "stereo/core/winograd_conv.h"
 #include "stereo/core/state_dict.h"
 #include "stereo/igev_stereo.h"
 
@@ -137,6 +138,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "CPU threads (0: all cores)");
   app.add_option("--weights", weights, "Checkpoint to load (default: seeded random weights; speed is the same)");
   app.add_flag("--reference", reference, "Python-like paths: no channels-last, unfused GRU, tensor-op volumes");
+  bool no_winograd = false;
+  app.add_flag("--no-winograd", no_winograd, "Direct convolutions in the update block (LibTorch's), not oneDNN's Winograd kernel");
   app.add_flag("--channels-last-3d", channels_last_3d, "Keep the 3-D volumes in channels-last-3d format");
   app.add_flag("--system-allocator", system_allocator,
                "LibTorch's default CPU allocator instead of the core's caching one (stereo/core/cpu_allocator.h)");
@@ -164,9 +167,11 @@ int main(int argc, char** argv) {
     if (!system_allocator) core::EnableCachingCpuAllocator();
     torch::manual_seed(0);
     stereo::IGEVStereoOptions options;
+    if (no_winograd) options.winograd = false;
     if (reference) {
       options.channels_last = false;
       options.fused_gru = false;
+      options.winograd = false;
       options.volume_mode = stereo::VolumeMode::kReference;
     }
     options.channels_last_3d = channels_last_3d;
@@ -342,6 +347,7 @@ int main(int argc, char** argv) {
                           {"repeats", repeats},
                           {"threads", num_threads},
                           {"reference_paths", reference},
+                        {"winograd", !reference && !no_winograd && core::WinogradAvailable()},
                           {"total_s", Median(total)},
                           {"total_runs_s", total},
                           {"cpu_per_thread_s", Median(cpu_total)},

@@ -69,6 +69,11 @@ TEST(WinogradConv3x3, EqualsDirectConvolutionAndTracksWeights) {
   // Weights changed in place (a checkpoint loaded later): the cached Winograd weights follow.
   w.mul_(-2);
   EXPECT_LT(MaxAbsDiff(conv.Forward(x, w, b), torch::conv2d(x, w, b, 1, 1)), 1e-4);
+  // A map large enough to run in row bands (45 rows x 200 columns: bands of 20, 20 and 5 rows,
+  // three kinds of primitive): the seams between bands must not show.
+  const torch::Tensor wide = torch::randn({1, 32, 45, 200});
+  const torch::Tensor wide_direct = torch::conv2d(wide, w, b, 1, 1);
+  EXPECT_LT(MaxAbsDiff(conv.Forward(wide, w, b), wide_direct), 2e-5 * wide_direct.abs().max().item<float>());
   // No bias; a smaller map (the cache is rebuilt for the new shape).
   const torch::Tensor x2 = torch::randn({1, 32, 5, 6});
   EXPECT_LT(MaxAbsDiff(conv.Forward(x2, w, {}), torch::conv2d(x2, w, {}, 1, 1)), 1e-4);
