@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/bench_util.h"
 #include "eval/dtu_eval_run.h"
 #include "eval/mat_reader.h"
 #include "io/base/check.h"
@@ -43,6 +44,7 @@ extern char** environ;
 namespace {
 
 using igev::JoinPath;
+using igev::apps::Median;
 
 double Surface(double x, double y) { return 600 + 20 * std::sin(x / 30) * std::cos(y / 25); }
 
@@ -156,12 +158,6 @@ ChildResult RunChild(const std::vector<std::string>& args) {
                        1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
   result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
-}
-
-double Median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
 }
 
 }  // namespace

@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/bench_util.h"
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
@@ -47,36 +48,9 @@
 namespace {
 
 using namespace igev;
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-// Resident-set figures of this process from /proc/self/status, in MiB (0 where unavailable).
-double ReadStatusMiB(const std::string& key) {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(key + ":", 0) == 0) {
-      std::istringstream s(line.substr(key.size() + 1));
-      double kb = 0;
-      s >> kb;
-      return kb / 1024.0;
-    }
-  }
-  return 0;
-}
-
-// Resets VmHWM to the current RSS (Linux >= 4.0); false where not permitted.
-bool ResetPeakRss() {
-  std::ofstream out("/proc/self/clear_refs");
-  if (!out) return false;
-  out << "5";
-  return static_cast<bool>(out.flush());
-}
+using apps::Median;
+using apps::ReadStatusMiB;
+using apps::ResetPeakRss;
 
 struct Size {
   int views, height, width;

@@ -1,11 +1,11 @@
 #include "mvs/igev_mvs.h"
 
-#include <ATen/autocast_mode.h>
 #include <time.h>
 
 #include <chrono>
 
 #include "io/base/check.h"
+#include "stereo/core/autocast.h"
 #include "stereo/core/sampling.h"
 
 namespace igev::mvs {
@@ -22,6 +22,9 @@ void IGEVMVSOptions::Check() const {
   THROW_CHECK_GE(adaptive_min_iterations, 1) << "IGEVMVSOptions.adaptive_min_iterations";
 }
 
+using core::Bf16Autocast;
+using core::F32;
+
 namespace {
 
 nn::Conv2d Conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t padding, bool bias = true) {
@@ -36,45 +39,6 @@ nn::Sequential Stem(int64_t in, int64_t out, int64_t stride) {
 
 // L2 normalisation over channels with no epsilon (the Python code: x / torch.norm(x, 2, 1, True)).
 torch::Tensor L2Normalize(const torch::Tensor& x) { return x / x.norm(2, {1}, true); }
-
-// bfloat16 results of the autocast stages back to float32 (a no-op on float32 tensors, so the
-// default path is untouched).
-torch::Tensor F32(const torch::Tensor& x) { return x.scalar_type() == torch::kBFloat16 ? x.to(torch::kFloat32) : x; }
-
-// LibTorch CPU autocast to bfloat16, switched on and off per stage by forward() (IGEVMVSOptions.bf16).
-// While it exists it holds autocast's cache of bfloat16 weight copies (one cast per weight and
-// forward) and clears it at the end, unless an enclosing autocast region owns the cache. The
-// previous autocast state is restored on destruction. Does nothing when constructed disabled.
-class Bf16Autocast {
- public:
-  explicit Bf16Autocast(bool enabled) : enabled_(enabled) {
-    if (!enabled_) return;
-    previous_enabled_ = at::autocast::is_cpu_enabled();
-    previous_dtype_ = at::autocast::get_autocast_cpu_dtype();
-    at::autocast::increment_nesting();
-  }
-  ~Bf16Autocast() {
-    if (!enabled_) return;
-    at::autocast::set_cpu_enabled(previous_enabled_);
-    at::autocast::set_autocast_cpu_dtype(previous_dtype_);
-    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
-  }
-  Bf16Autocast(const Bf16Autocast&) = delete;
-  Bf16Autocast& operator=(const Bf16Autocast&) = delete;
-  void On() {
-    if (!enabled_) return;
-    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-    at::autocast::set_cpu_enabled(true);
-  }
-  void Off() {
-    if (enabled_) at::autocast::set_cpu_enabled(false);
-  }
-
- private:
-  bool enabled_;
-  bool previous_enabled_ = false;
-  at::ScalarType previous_dtype_ = at::kBFloat16;
-};
 
 }  // namespace
 

@@ -1,6 +1,5 @@
 #include "stereo/igev_stereo.h"
 
-#include <ATen/autocast_mode.h>
 #include <torch/cuda.h>
 
 #include <ctime>
@@ -8,13 +7,16 @@
 
 #include "io/base/check.h"
 #include "io/base/progress.h"
+#include "stereo/core/autocast.h"
 #include "stereo/core/sampling.h"
 #include "stereo/core/fast_ops.h"
 
 namespace igev::stereo {
 namespace nn = torch::nn;
 namespace F = torch::nn::functional;
+using core::Bf16Autocast;
 using core::CatChannels;
+using core::F32;
 
 void IGEVStereoOptions::Check() const {
   THROW_CHECK_GE(iterations, 1) << "IGEVStereoOptions.iterations";
@@ -45,45 +47,6 @@ nn::Sequential Stem(int64_t in, int64_t out, int64_t stride) {
 nn::Sequential UpsampleHead() {
   return nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1)));
 }
-
-// bfloat16 results of the autocast stages back to float32 (a no-op on other dtypes, so the
-// default path is untouched).
-torch::Tensor F32(const torch::Tensor& x) { return x.scalar_type() == torch::kBFloat16 ? x.to(torch::kFloat32) : x; }
-
-// LibTorch CPU autocast to bfloat16, switched on and off per stage by forward() (IGEVStereoOptions.bf16).
-// While it exists it holds autocast's cache of bfloat16 weight copies (one cast per weight and
-// forward) and clears it at the end, unless an enclosing autocast region owns the cache. The
-// previous autocast state is restored on destruction. Does nothing when constructed disabled.
-class Bf16Autocast {
- public:
-  explicit Bf16Autocast(bool enabled) : enabled_(enabled) {
-    if (!enabled_) return;
-    previous_enabled_ = at::autocast::is_cpu_enabled();
-    previous_dtype_ = at::autocast::get_autocast_cpu_dtype();
-    at::autocast::increment_nesting();
-  }
-  ~Bf16Autocast() {
-    if (!enabled_) return;
-    at::autocast::set_cpu_enabled(previous_enabled_);
-    at::autocast::set_autocast_cpu_dtype(previous_dtype_);
-    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
-  }
-  Bf16Autocast(const Bf16Autocast&) = delete;
-  Bf16Autocast& operator=(const Bf16Autocast&) = delete;
-  void On() {
-    if (!enabled_) return;
-    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-    at::autocast::set_cpu_enabled(true);
-  }
-  void Off() {
-    if (enabled_) at::autocast::set_cpu_enabled(false);
-  }
-
- private:
-  bool enabled_;
-  bool previous_enabled_ = false;
-  at::ScalarType previous_dtype_ = at::kBFloat16;
-};
 
 double ProcessCpuSeconds() {
   timespec ts{};
