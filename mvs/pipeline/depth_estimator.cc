@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include <opencv2/imgproc.hpp>
@@ -82,6 +83,21 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
   RemoveStaleTemporaries(out_dir);
   io::WritePairFile(JoinPath(out_dir, "pair.txt"), scene.Pairs());
 
+  // Compute times of views an earlier run finished, from its summary, so that a resumed run still
+  // reports them (a damaged or missing summary only loses the times).
+  std::map<std::string, double> earlier_seconds;
+  {
+    std::ifstream in(JoinPath(out_dir, "depth_summary.json"));
+    const nlohmann::json earlier = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (earlier.is_object() && earlier.contains("views") && earlier["views"].is_array()) {
+      for (const nlohmann::json& v : earlier["views"]) {
+        if (v.is_object() && v.value("name", "").size() > 0 && v.contains("seconds") && v["seconds"].is_number()) {
+          earlier_seconds[v["name"].get<std::string>()] = v["seconds"].get<double>();
+        }
+      }
+    }
+  }
+
   std::vector<ViewDepthResult> results;
   ProgressReporter progress("depth", static_cast<int>(scene.problems.size()));
   for (const MvsProblem& problem : scene.problems) {
@@ -93,6 +109,7 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
     const ViewOutputPaths paths = MakeViewOutputPaths(out_dir, ref.name);
     if (!options.overwrite && FileExists(paths.depth_pfm)) {
       result.status = "skipped (exists)";
+      if (const auto it = earlier_seconds.find(ref.name); it != earlier_seconds.end()) result.seconds = it->second;
       // The statistics of the earlier run, from its files, so that a resumed run's summary says
       // the same as an uninterrupted one (the confidence map is written before the depth map).
       try {

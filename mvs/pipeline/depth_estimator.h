@@ -40,7 +40,7 @@ struct DepthEstimatorOptions {
 struct ViewDepthResult {
   std::string name;
   std::string status;             // "done", "skipped (exists)", "failed: <why>"
-  double seconds = 0;
+  double seconds = 0;             // compute time; for a skipped view, what the earlier run's summary says (0 if none)
   double depth_min = 0, depth_max = 0;
   double valid_fraction = 0;      // fraction of pixels with a depth inside [depth_min, depth_max]
   double mean_confidence = 0;

@@ -267,9 +267,20 @@ TEST(DepthEstimation, RealWorkspaceWithFixtureWeightsWritesEveryOutputAndResumes
   for (const auto& entry : fs::recursive_directory_iterator(out)) {
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
   }
-  // A second run resumes: everything is skipped.
+  // A second run resumes: everything is skipped, and the compute times of the first run stay in
+  // the results (and so in the new summary).
+  const auto first = RunDepthEstimation(scene, out, [&] {
+    DepthEstimatorOptions o = options;
+    o.overwrite = true;
+    return o;
+  }());
   const auto again = RunDepthEstimation(scene, out, options);
-  for (const auto& r : again) EXPECT_EQ(r.status, "skipped (exists)");
+  ASSERT_EQ(again.size(), first.size());
+  for (size_t i = 0; i < again.size(); ++i) {
+    EXPECT_EQ(again[i].status, "skipped (exists)");
+    EXPECT_GT(first[i].seconds, 0.0);
+    EXPECT_EQ(again[i].seconds, first[i].seconds) << again[i].name;
+  }
 }
 
 TEST(DepthEstimation, MissingWeightsIsAClearError) {

@@ -118,7 +118,10 @@ TEST(Sampling, LinearLookupMatchesGridSampleOnRandomData) {
   const torch::Tensor pos = torch::rand({50, 9}) * 80 - 8;
   const torch::Tensor coords = torch::stack({pos, torch::zeros_like(pos)}, -1).view({50, 1, 9, 2});
   const torch::Tensor a = BilinearSampler1D(vol.view({50, 1, 1, 64}), coords).view({50, 9});
-  EXPECT_LT(MaxAbsDiff(a, LinearLookup1D(vol, pos)), 1e-5);
+  // grid_sample takes the position through normalised coordinates and back, which costs up to
+  // ~|x|·2^-24 ≈ 5e-6 px at x = 72, times a slope of up to ~8 between N(0,1) neighbours. The old
+  // bound of 1e-5 failed about one run in 30 (1.001e-5: its vector paths vary with alignment).
+  EXPECT_LT(MaxAbsDiff(a, LinearLookup1D(vol, pos)), 5e-5);
 }
 
 TEST(Sampling, ContextUpsampleUsesTheNeighbourLayoutOfUnfold) {
