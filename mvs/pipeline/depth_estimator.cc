@@ -91,7 +91,8 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
     const nlohmann::json earlier = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
     if (earlier.is_object() && earlier.contains("views") && earlier["views"].is_array()) {
       for (const nlohmann::json& v : earlier["views"]) {
-        if (v.is_object() && v.value("name", "").size() > 0 && v.contains("seconds") && v["seconds"].is_number()) {
+        if (v.is_object() && v.contains("name") && v["name"].is_string() && v.contains("seconds") &&
+            v["seconds"].is_number()) {
           earlier_seconds[v["name"].get<std::string>()] = v["seconds"].get<double>();
         }
       }

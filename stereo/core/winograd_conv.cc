@@ -117,6 +117,7 @@ struct WinogradConv3x3::Impl {
   torch::Tensor padded_weights;     // (padded_out, C, 3, 3), kept for bands needing another layout
   torch::Tensor bias;               // zero-padded to padded_out
   int64_t padded_out = 0;           // O rounded up to the kernel's 16-channel blocks
+  bool unsupported = false;         // the kernel refused a band of this problem: LibTorch for it
 
   // The band for output rows [r0, r1) of an image of h rows, made on first use.
   Band& KindFor(int64_t r0, int64_t r1, int64_t h, int64_t b, int64_t c, int64_t w) {
@@ -215,6 +216,7 @@ torch::Tensor WinogradConv3x3::Forward(const torch::Tensor& x, const torch::Tens
     s.bias_source = bias;
     s.bias_version = bias.defined() ? TensorVersion(bias) : -1;
   }
+  if (s.unsupported) return reference();
 
   // Per band: reorder the input rows (with their 1-row halo) into oneDNN's blocked layout in the
   // workspace, convolve, and reorder the result into its rows of a channels-last tensor.
@@ -229,7 +231,7 @@ torch::Tensor WinogradConv3x3::Forward(const torch::Tensor& x, const torch::Tens
     try {
       kind = &s.KindFor(r0, r1, h, b, c, w);
     } catch (const dnnl::error&) {
-      s.shape.clear();  // the kernel does not take this problem: LibTorch from now on for it
+      s.unsupported = true;  // remembered until the shape or the weights change
       return reference();
     }
     const size_t src_bytes = round_up(kind->pd.src_desc().get_size());
