@@ -8,6 +8,7 @@ PACKAGES=(
   libtorch-dev            # LibTorch 1.13 (CPU): the networks
   libopenblas0-pthread    # makes LibTorch's matmul ~5x faster than the reference BLAS
   libdnnl-dev             # oneDNN headers: Winograd 3x3 convolutions in the GRU (same libdnnl as LibTorch)
+  ocl-icd-opencl-dev      # only Recommended by libdnnl-dev, but dnnl-config.cmake requires OpenCL's headers
   colmap                  # SfM (feature extraction, matching, mapper, undistorter) on CPU
   libopencv-dev           # images, remap, undistortion, SGBM
   libeigen3-dev           # geometry
