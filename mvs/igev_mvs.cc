@@ -6,6 +6,7 @@
 
 #include "io/base/check.h"
 #include "stereo/core/autocast.h"
+#include "stereo/core/heads.h"
 #include "stereo/core/sampling.h"
 
 namespace igev::mvs {
@@ -27,16 +28,6 @@ using core::F32;
 
 namespace {
 
-nn::Conv2d Conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t padding, bool bias = true) {
-  return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(padding).bias(bias));
-}
-
-// stem_2 / stem_4 / spx_4: [BasicConv_IN(in→out, 3×3, stride), Conv2d(out→out, 3×3, bias=False), IN, ReLU].
-nn::Sequential Stem(int64_t in, int64_t out, int64_t stride) {
-  return nn::Sequential(core::BasicConvIN(core::ConvOpts(in, out, 3, stride, 1)), Conv(out, out, 3, 1, 1, false),
-                        core::InstanceNorm(), nn::ReLU());
-}
-
 // L2 normalisation over channels with no epsilon (the Python code: x / torch.norm(x, 2, 1, True)).
 torch::Tensor L2Normalize(const torch::Tensor& x) { return x / x.norm(2, {1}, true); }
 
@@ -50,26 +41,26 @@ IGEVMVSImpl::IGEVMVSImpl(const IGEVMVSOptions& options) : options_(options) {
   update.fused_gru = options_.fused_gru;
   update.winograd = options_.winograd;
   update_block = register_module("update_block", core::BasicMultiUpdateBlock(update));
-  conv_hidden_1 = register_module("conv_hidden_1", Conv(d, 128, 3, 1, 1));
-  conv_hidden_2 = register_module("conv_hidden_2", Conv(128, 128, 3, 2, 1));
-  conv_hidden_4 = register_module("conv_hidden_4", Conv(128, 128, 3, 2, 1));
+  conv_hidden_1 = register_module("conv_hidden_1", core::PlainConv2d(d, 128, 3, 1, 1));
+  conv_hidden_2 = register_module("conv_hidden_2", core::PlainConv2d(128, 128, 3, 2, 1));
+  conv_hidden_4 = register_module("conv_hidden_4", core::PlainConv2d(128, 128, 3, 2, 1));
   core::FeatureOptions feature_options;
   feature_options.stem_activation = options_.stem_activation;
   feature = register_module("feature", core::Feature(feature_options));
-  stem_2 = register_module("stem_2", Stem(3, 32, 2));
-  stem_4 = register_module("stem_4", Stem(32, 48, 2));
+  stem_2 = register_module("stem_2", core::Stem(3, 32, 2));
+  stem_4 = register_module("stem_4", core::Stem(32, 48, 2));
   conv = register_module("conv", core::BasicConvIN(core::ConvOpts(96, 48, 3, 1, 1)));
-  desc = register_module("desc", Conv(48, 48, 1, 1, 0));
-  spx = register_module("spx", nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1))));
+  desc = register_module("desc", core::PlainConv2d(48, 48, 1, 1, 0));
+  spx = register_module("spx", core::SpxHead());
   spx_2 = register_module("spx_2", core::Conv2xIN(core::Conv2xOptions(32, 32)));
-  spx_4 = register_module("spx_4", Stem(96, 32, 1));
+  spx_4 = register_module("spx_4", core::Stem(96, 32, 1));
   // depth_initialization has no parameters (DepthInitialization() below).
   pixel_view_weight = register_module("pixel_view_weight", PixelViewWeight(1));
   corr_stem = register_module("corr_stem", core::BasicConv(core::ConvOpts(1, 8, 3, 1, 1, /*is_3d=*/true)));
   corr_feature_att = register_module("corr_feature_att", core::FeatureAtt(8, 96));
   cost_agg = register_module("cost_agg", core::Hourglass(8, 1));
   spx_2_gru = register_module("spx_2_gru", core::Conv2x(core::Conv2xOptions(32, 32)));
-  spx_gru = register_module("spx_gru", nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1))));
+  spx_gru = register_module("spx_gru", core::SpxHead());
 }
 
 void IGEVMVSImpl::set_iterations(int iterations) {

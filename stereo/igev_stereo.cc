@@ -8,6 +8,7 @@
 #include "io/base/check.h"
 #include "io/base/progress.h"
 #include "stereo/core/autocast.h"
+#include "stereo/core/heads.h"
 #include "stereo/core/sampling.h"
 #include "stereo/core/fast_ops.h"
 
@@ -33,20 +34,6 @@ void IGEVStereoOptions::Check() const {
 }
 
 namespace {
-
-nn::Conv2d Conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t padding, bool bias = true) {
-  return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(padding).bias(bias));
-}
-
-// stem_2 / stem_4 / spx_4: [BasicConv_IN(in→out, 3×3, stride), Conv2d(out→out, 3×3, bias=False), IN, ReLU].
-nn::Sequential Stem(int64_t in, int64_t out, int64_t stride) {
-  return nn::Sequential(core::BasicConvIN(core::ConvOpts(in, out, 3, stride, 1)), Conv(out, out, 3, 1, 1, false),
-                        core::InstanceNorm(), nn::ReLU());
-}
-
-nn::Sequential UpsampleHead() {
-  return nn::Sequential(nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1)));
-}
 
 double ProcessCpuSeconds() {
   timespec ts{};
@@ -93,19 +80,21 @@ IGEVStereoImpl::IGEVStereoImpl(const IGEVStereoOptions& options) : options_(opti
   update.winograd = options_.winograd;
   update_block = register_module("update_block", core::BasicMultiUpdateBlock(update));
   context_zqr_convs = register_module("context_zqr_convs", nn::ModuleList());
-  for (int i = 0; i < options_.n_gru_layers; ++i) context_zqr_convs->push_back(Conv(context_dims[i], hd[i] * 3, 3, 1, 1));
+  for (int i = 0; i < options_.n_gru_layers; ++i) {
+    context_zqr_convs->push_back(core::PlainConv2d(context_dims[i], hd[i] * 3, 3, 1, 1));
+  }
   core::FeatureOptions feature_options;
   feature_options.stem_activation = core::StemActivation::kReLU6;  // act1(bn1(conv_stem(x)))
   feature = register_module("feature", core::Feature(feature_options));
-  stem_2 = register_module("stem_2", Stem(3, 32, 2));
-  stem_4 = register_module("stem_4", Stem(32, 48, 2));
-  spx = register_module("spx", UpsampleHead());
+  stem_2 = register_module("stem_2", core::Stem(3, 32, 2));
+  stem_4 = register_module("stem_4", core::Stem(32, 48, 2));
+  spx = register_module("spx", core::SpxHead());
   spx_2 = register_module("spx_2", core::Conv2xIN(core::Conv2xOptions(24, 32)));
-  spx_4 = register_module("spx_4", Stem(96, 24, 1));
+  spx_4 = register_module("spx_4", core::Stem(96, 24, 1));
   spx_2_gru = register_module("spx_2_gru", core::Conv2x(core::Conv2xOptions(32, 32)));
-  spx_gru = register_module("spx_gru", UpsampleHead());
+  spx_gru = register_module("spx_gru", core::SpxHead());
   conv = register_module("conv", core::BasicConvIN(core::ConvOpts(96, 96, 3, 1, 1)));
-  desc = register_module("desc", Conv(96, 96, 1, 1, 0));
+  desc = register_module("desc", core::PlainConv2d(96, 96, 1, 1, 0));
   corr_stem = register_module("corr_stem", core::BasicConv(core::ConvOpts(8, 8, 3, 1, 1, /*is_3d=*/true)));
   corr_feature_att = register_module("corr_feature_att", core::FeatureAtt(8, 96));
   cost_agg = register_module("cost_agg", core::Hourglass(8, 8));

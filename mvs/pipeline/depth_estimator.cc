@@ -83,17 +83,23 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
   RemoveStaleTemporaries(out_dir);
   io::WritePairFile(JoinPath(out_dir, "pair.txt"), scene.Pairs());
 
-  // Compute times of views an earlier run finished, from its summary, so that a resumed run still
-  // reports them (a damaged or missing summary only loses the times).
-  std::map<std::string, double> earlier_seconds;
+  // Compute times and iteration counts of views an earlier run finished, from its summary, so that
+  // a resumed run still reports them (a damaged or missing summary only loses these figures).
+  struct EarlierFigures {
+    double seconds = 0;
+    int iterations_run = 0;
+  };
+  std::map<std::string, EarlierFigures> earlier_figures;
   {
     std::ifstream in(JoinPath(out_dir, "depth_summary.json"));
     const nlohmann::json earlier = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
     if (earlier.is_object() && earlier.contains("views") && earlier["views"].is_array()) {
       for (const nlohmann::json& v : earlier["views"]) {
-        if (v.is_object() && v.contains("name") && v["name"].is_string() && v.contains("seconds") &&
-            v["seconds"].is_number()) {
-          earlier_seconds[v["name"].get<std::string>()] = v["seconds"].get<double>();
+        if (!v.is_object() || !v.contains("name") || !v["name"].is_string()) continue;
+        EarlierFigures& figures = earlier_figures[v["name"].get<std::string>()];
+        if (v.contains("seconds") && v["seconds"].is_number()) figures.seconds = v["seconds"].get<double>();
+        if (v.contains("iterations_run") && v["iterations_run"].is_number_integer()) {
+          figures.iterations_run = v["iterations_run"].get<int>();
         }
       }
     }
@@ -110,7 +116,10 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
     const ViewOutputPaths paths = MakeViewOutputPaths(out_dir, ref.name);
     if (!options.overwrite && FileExists(paths.depth_pfm)) {
       result.status = "skipped (exists)";
-      if (const auto it = earlier_seconds.find(ref.name); it != earlier_seconds.end()) result.seconds = it->second;
+      if (const auto it = earlier_figures.find(ref.name); it != earlier_figures.end()) {
+        result.seconds = it->second.seconds;
+        result.iterations_run = it->second.iterations_run;
+      }
       // The statistics of the earlier run, from its files, so that a resumed run's summary says
       // the same as an uninterrupted one (the confidence map is written before the depth map).
       try {
@@ -166,6 +175,7 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
       result.mean_confidence = cv::mean(confidence)[0];
       result.width = size.width;
       result.height = size.height;
+      result.iterations_run = out.iterations_run;
       result.status = "done";
     } catch (const std::exception& e) {
       result.status = std::string("failed: ") + e.what();
@@ -189,6 +199,7 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
     summary["views"].push_back({{"name", r.name},
                                 {"status", r.status},
                                 {"seconds", r.seconds},
+                                {"iterations_run", r.iterations_run},
                                 {"depth_min", r.depth_min},
                                 {"depth_max", r.depth_max},
                                 {"valid_fraction", r.valid_fraction},

@@ -45,6 +45,8 @@ struct ViewDepthResult {
   double valid_fraction = 0;      // fraction of pixels with a depth inside [depth_min, depth_max]
   double mean_confidence = 0;
   int width = 0, height = 0;      // depth-map size
+  int iterations_run = 0;         // GRU iterations run (below `iterations` only in adaptive mode); for a
+                                  // skipped view, the earlier run's summary's figure (0 if none)
 };
 
 // Runs every problem of `scene`; returns one result per problem (in order). Throws only for

@@ -247,6 +247,7 @@ TEST(DepthEstimation, RealWorkspaceWithFixtureWeightsWritesEveryOutputAndResumes
   ASSERT_EQ(results.size(), 2u);
   for (const auto& r : results) {
     EXPECT_EQ(r.status, "done");
+    EXPECT_EQ(r.iterations_run, 2);  // no adaptive stop: every iteration runs
     EXPECT_EQ(r.width, 160);
     EXPECT_EQ(r.height, 96);  // 1000x658 -> 160x105 -> rounded down to 96
   }
@@ -267,8 +268,8 @@ TEST(DepthEstimation, RealWorkspaceWithFixtureWeightsWritesEveryOutputAndResumes
   for (const auto& entry : fs::recursive_directory_iterator(out)) {
     EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
   }
-  // A second run resumes: everything is skipped, and the compute times of the first run stay in
-  // the results (and so in the new summary).
+  // A second run resumes: everything is skipped, and the compute times and iteration counts of the
+  // first run stay in the results (and so in the new summary).
   const auto first = RunDepthEstimation(scene, out, [&] {
     DepthEstimatorOptions o = options;
     o.overwrite = true;
@@ -280,6 +281,7 @@ TEST(DepthEstimation, RealWorkspaceWithFixtureWeightsWritesEveryOutputAndResumes
     EXPECT_EQ(again[i].status, "skipped (exists)");
     EXPECT_GT(first[i].seconds, 0.0);
     EXPECT_EQ(again[i].seconds, first[i].seconds) << again[i].name;
+    EXPECT_EQ(again[i].iterations_run, 2) << again[i].name;
   }
 }
 

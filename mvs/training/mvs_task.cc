@@ -187,13 +187,8 @@ class MvsTask : public TrainTask {
   ValFigures Validate(int samples, int iterations) override {
     ValFigures figures;
     if (!val_) return figures;
-    const int64_t n = samples <= 0 ? val_->size() : std::min<int64_t>(samples, val_->size());
-    net_->eval();
-    net_->set_iterations(iterations);
-    torch::NoGradGuard no_grad;
     double rel = 0, within = 0;
-    for (int64_t i = 0; i < n; ++i) {
-      const int64_t index = i * val_->size() / n;
+    ForEachValidationSample(net_, val_->size(), samples, iterations, options_.iterations, [&](int64_t index) {
       const MvsBatch batch = Collate({val_->Load(index, nullptr)}, device_);
       mvs::IGEVMVSOutput out;
       {
@@ -203,8 +198,7 @@ class MvsTask : public TrainTask {
       const auto [r, w] = DepthFigures(out.depth, batch.depth, batch.mask, &figures.samples);
       rel += r;
       within += w;
-    }
-    net_->set_iterations(options_.iterations);
+    });
     if (figures.samples > 0) {
       figures.a = rel / figures.samples;
       figures.b = within / figures.samples;

@@ -135,27 +135,22 @@ class StereoTask : public TrainTask {
   ValFigures Validate(int samples, int iterations) override {
     ValFigures figures;
     if (!val_) return figures;
-    const int64_t n = samples <= 0 ? val_->size() : std::min<int64_t>(samples, val_->size());
-    net_->eval();
-    net_->set_iterations(iterations);
-    torch::NoGradGuard no_grad;
     double epe = 0, bad = 0, pixels = 0;
-    for (int64_t i = 0; i < n; ++i) {
-      const StereoBatch batch = Collate({val_->Load(i * val_->size() / n)}, device_);
+    ForEachValidationSample(net_, val_->size(), samples, iterations, options_.iterations, [&](int64_t index) {
+      const StereoBatch batch = Collate({val_->Load(index)}, device_);
       stereo::IGEVStereoOutput out;
       {
         AutocastScope autocast(options_.bf16, device_);
         out = net_->forward(batch.left, batch.right, /*test_mode=*/true);
       }
       const torch::Tensor sel = (batch.valid.unsqueeze(1) >= 0.5).logical_and(batch.disparity.abs() < 192);
-      if (!sel.any().item<bool>()) continue;
+      if (!sel.any().item<bool>()) return;
       const torch::Tensor err = (out.disparity.to(torch::kFloat32) - batch.disparity).abs().masked_select(sel);
       epe += err.mean().item<double>();
       bad += (err > 3.0).sum().item<double>();
       pixels += static_cast<double>(err.numel());
       ++figures.samples;
-    }
-    net_->set_iterations(options_.iterations);
+    });
     if (figures.samples > 0) {
       figures.a = epe / figures.samples;
       figures.b = 100.0 * bad / pixels;

@@ -5,6 +5,8 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -60,5 +62,24 @@ class AutocastScope {
   bool cuda_;
   bool previous_ = false;
 };
+
+// The validation loop both tasks share: `evaluate(index)` for `samples` indices spread evenly over
+// a held-out set of `set_size` (all of it when samples <= 0), with `net` in eval mode at
+// `iterations` GRU iterations and no grad; the training iteration count comes back afterwards,
+// also when `evaluate` throws. `Net` is a module holder with set_iterations (IGEVMVS, IGEVStereo).
+template <class Net, class Evaluate>
+void ForEachValidationSample(Net& net, int64_t set_size, int samples, int iterations, int train_iterations,
+                             Evaluate&& evaluate) {
+  const int64_t n = samples <= 0 ? set_size : std::min<int64_t>(samples, set_size);
+  struct RestoreIterations {
+    Net& net;
+    int iterations;
+    ~RestoreIterations() { net->set_iterations(iterations); }
+  } restore{net, train_iterations};
+  net->eval();
+  net->set_iterations(iterations);
+  torch::NoGradGuard no_grad;
+  for (int64_t i = 0; i < n; ++i) evaluate(i * set_size / n);
+}
 
 }  // namespace igev::training

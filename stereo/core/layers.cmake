@@ -8,6 +8,7 @@ endif()
 igev_add_library(NAME igev_core
   SRCS
     submodule.h submodule.cc
+    heads.h heads.cc
     sampling.h sampling.cc
     update.h update.cc
     extractor.h extractor.cc
