@@ -6,6 +6,7 @@
 #include <string>
 
 #include "io/base/check.h"
+#include "stereo/core/heads.h"
 #include "stereo/core/sampling.h"
 #include "stereo/core/submodule.h"
 
@@ -14,10 +15,6 @@ namespace nn = torch::nn;
 namespace F = torch::nn::functional;
 
 namespace {
-
-nn::Conv2d Conv(int64_t in, int64_t out, int64_t k, int64_t stride, int64_t padding) {
-  return nn::Conv2d(nn::Conv2dOptions(in, out, k).stride(stride).padding(padding));
-}
 
 torch::Tensor Relu_(torch::Tensor x) { return core::InPlaceAllowed() ? torch::relu_(x) : torch::relu(x); }
 
@@ -46,14 +43,14 @@ inline float Sample1D(const float* row, int64_t length, float p) {
 
 // ---------------------------------------------------------------------------------------------
 ResidualBlockImpl::ResidualBlockImpl(int64_t in_planes, int64_t planes, int64_t stride) {
-  conv1 = register_module("conv1", Conv(in_planes, planes, 3, stride, 1));
-  conv2 = register_module("conv2", Conv(planes, planes, 3, 1, 1));
+  conv1 = register_module("conv1", core::PlainConv2d(in_planes, planes, 3, stride, 1));
+  conv2 = register_module("conv2", core::PlainConv2d(planes, planes, 3, 1, 1));
   norm1 = register_module("norm1", nn::BatchNorm2d(planes));
   norm2 = register_module("norm2", nn::BatchNorm2d(planes));
   if (!(stride == 1 && in_planes == planes)) {
     // Python: self.norm3 = BatchNorm2d(planes); self.downsample = Sequential(Conv2d 1×1, self.norm3).
     norm3 = register_module("norm3", nn::BatchNorm2d(planes));
-    downsample_conv_ = Conv(in_planes, planes, 1, stride, 0);
+    downsample_conv_ = core::PlainConv2d(in_planes, planes, 1, stride, 0);
     downsample = register_module("downsample", nn::Sequential(downsample_conv_, norm3));
   }
 }
@@ -76,7 +73,7 @@ torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
 MultiBasicEncoderImpl::MultiBasicEncoderImpl(std::array<int64_t, 3> hidden_dims, std::array<int64_t, 3> context_dims) {
   const std::array<std::array<int64_t, 3>, 2> output_dim = {hidden_dims, context_dims};
   norm1 = register_module("norm1", nn::BatchNorm2d(64));
-  conv1 = register_module("conv1", Conv(3, 64, 7, /*stride=1 + (downsample > 2)=*/1, 3));
+  conv1 = register_module("conv1", core::PlainConv2d(3, 64, 7, /*stride=1 + (downsample > 2)=*/1, 3));
   layer1 = register_module("layer1", MakeLayer(64, 64, 1));
   layer2 = register_module("layer2", MakeLayer(64, 96, 2));
   layer3 = register_module("layer3", MakeLayer(96, 128, 2));
@@ -85,9 +82,9 @@ MultiBasicEncoderImpl::MultiBasicEncoderImpl(std::array<int64_t, 3> hidden_dims,
   outputs04 = register_module("outputs04", nn::ModuleList());
   outputs08 = register_module("outputs08", nn::ModuleList());
   outputs16 = register_module("outputs16", nn::ModuleList());
-  for (const auto& dim : output_dim) outputs04->push_back(nn::Sequential(ResidualBlock(128, 128, 1), Conv(128, dim[2], 3, 1, 1)));
-  for (const auto& dim : output_dim) outputs08->push_back(nn::Sequential(ResidualBlock(128, 128, 1), Conv(128, dim[1], 3, 1, 1)));
-  for (const auto& dim : output_dim) outputs16->push_back(Conv(128, dim[0], 3, 1, 1));
+  for (const auto& dim : output_dim) outputs04->push_back(nn::Sequential(ResidualBlock(128, 128, 1), core::PlainConv2d(128, dim[2], 3, 1, 1)));
+  for (const auto& dim : output_dim) outputs08->push_back(nn::Sequential(ResidualBlock(128, 128, 1), core::PlainConv2d(128, dim[1], 3, 1, 1)));
+  for (const auto& dim : output_dim) outputs16->push_back(core::PlainConv2d(128, dim[0], 3, 1, 1));
 }
 
 ContextLevels MultiBasicEncoderImpl::forward(const torch::Tensor& input, int num_layers) {

@@ -1,6 +1,6 @@
 // Plain layers IGEV-MVS and IGEV-Stereo build the same way (the authors' igev_mvs.py and
-// igev_stereo.py construct them inline); kept apart from submodule.h so that only the two network
-// files include it.
+// igev_stereo.py construct them inline, and update.py / extractor.py use the same plain Conv2d);
+// kept apart from submodule.h so that only the network and module files include it.
 #pragma once
 
 #include <torch/torch.h>

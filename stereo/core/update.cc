@@ -2,6 +2,7 @@
 
 #include "io/base/check.h"
 #include "stereo/core/fast_ops.h"
+#include "stereo/core/heads.h"
 #include "stereo/core/sampling.h"
 #include "stereo/core/submodule.h"
 
@@ -10,18 +11,15 @@ namespace nn = torch::nn;
 namespace F = torch::nn::functional;
 
 namespace {
-nn::Conv2d Conv(int64_t in, int64_t out, int64_t k, int64_t padding) {
-  return nn::Conv2d(nn::Conv2dOptions(in, out, k).padding(padding));
-}
 torch::Tensor Relu_(torch::Tensor x) { return InPlaceAllowed() ? torch::relu_(x) : torch::relu(x); }
 torch::Tensor Cat(const std::vector<torch::Tensor>& x) { return x.size() == 1 ? x[0] : torch::cat(x, 1); }
 }  // namespace
 
 ConvGRUImpl::ConvGRUImpl(int64_t hidden_dim, int64_t input_dim, int64_t kernel_size)
     : hidden_dim_(hidden_dim), padding_(kernel_size / 2) {
-  convz = register_module("convz", Conv(hidden_dim + input_dim, hidden_dim, kernel_size, padding_));
-  convr = register_module("convr", Conv(hidden_dim + input_dim, hidden_dim, kernel_size, padding_));
-  convq = register_module("convq", Conv(hidden_dim + input_dim, hidden_dim, kernel_size, padding_));
+  convz = register_module("convz", PlainConv2d(hidden_dim + input_dim, hidden_dim, kernel_size, 1, padding_));
+  convr = register_module("convr", PlainConv2d(hidden_dim + input_dim, hidden_dim, kernel_size, 1, padding_));
+  convq = register_module("convq", PlainConv2d(hidden_dim + input_dim, hidden_dim, kernel_size, 1, padding_));
 }
 
 torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& c, const std::vector<torch::Tensor>& x_list) {
@@ -93,11 +91,11 @@ torch::Tensor ConvGRUImpl::ForwardFused(const torch::Tensor& h, const GruContext
 }
 
 BasicMotionEncoderImpl::BasicMotionEncoderImpl(int64_t cor_planes) {
-  convc1 = register_module("convc1", Conv(cor_planes, 64, 1, 0));
-  convc2 = register_module("convc2", Conv(64, 64, 3, 1));
-  convd1 = register_module("convd1", Conv(1, 64, 7, 3));
-  convd2 = register_module("convd2", Conv(64, 64, 3, 1));
-  conv = register_module("conv", Conv(64 + 64, 128 - 1, 3, 1));
+  convc1 = register_module("convc1", PlainConv2d(cor_planes, 64, 1, 1, 0));
+  convc2 = register_module("convc2", PlainConv2d(64, 64, 3, 1, 1));
+  convd1 = register_module("convd1", PlainConv2d(1, 64, 7, 1, 3));
+  convd2 = register_module("convd2", PlainConv2d(64, 64, 3, 1, 1));
+  conv = register_module("conv", PlainConv2d(64 + 64, 128 - 1, 3, 1, 1));
 }
 
 torch::Tensor BasicMotionEncoderImpl::forward(const torch::Tensor& disp, const torch::Tensor& corr) {
@@ -119,8 +117,8 @@ torch::Tensor BasicMotionEncoderImpl::ForwardFeatures(const torch::Tensor& disp,
 }
 
 DispHeadImpl::DispHeadImpl(int64_t input_dim, int64_t hidden_dim, int64_t output_dim) {
-  conv1 = register_module("conv1", Conv(input_dim, hidden_dim, 3, 1));
-  conv2 = register_module("conv2", Conv(hidden_dim, output_dim, 3, 1));
+  conv1 = register_module("conv1", PlainConv2d(input_dim, hidden_dim, 3, 1, 1));
+  conv2 = register_module("conv2", PlainConv2d(hidden_dim, output_dim, 3, 1, 1));
 }
 
 torch::Tensor DispHeadImpl::forward(const torch::Tensor& x) { return conv2->forward(Relu_(conv1->forward(x))); }
@@ -139,7 +137,7 @@ BasicMultiUpdateBlockImpl::BasicMultiUpdateBlockImpl(const UpdateBlockOptions& o
   gru08 = register_module("gru08", ConvGRU(hd[1], hd[0] * (n == 3) + hd[2]));
   gru16 = register_module("gru16", ConvGRU(hd[0], hd[1]));
   disp_head = register_module("disp_head", DispHead(hd[2], 256, 1));
-  mask_feat_4 = register_module("mask_feat_4", nn::Sequential(Conv(hd[2], 32, 3, 1), nn::ReLU()));
+  mask_feat_4 = register_module("mask_feat_4", nn::Sequential(PlainConv2d(hd[2], 32, 3, 1, 1), nn::ReLU()));
 }
 
 torch::Tensor BasicMultiUpdateBlockImpl::Gru(ConvGRU& gru, const torch::Tensor& h, const GruContext& c,
