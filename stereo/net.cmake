@@ -14,6 +14,9 @@ if(TARGET igev_state_dict)
     SRCS igev_stereo_test.cc
     LINK_LIBS igev_stereo_net igev_state_dict
     LABELS data)
+  igev_add_test(NAME igev_stereo_shipped_model_test CTEST_NAME stereo/shipped_model_test
+    SRCS shipped_model_test.cc
+    LINK_LIBS igev_stereo_net igev_state_dict)
 endif()
 
 # igev_stereo_matcher: the stereo controller (a rectified pair in, a disparity map out), the

@@ -106,6 +106,37 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
   }
 
   std::vector<ViewDepthResult> results;
+  // The summary is rewritten (atomically) as each view finishes, before that view's depth map gets
+  // its final name, so that a run killed after any depth map still has that view's figures for the
+  // resumed run (which skips the view), and the final summary matches an uninterrupted run's.
+  const auto write_summary = [&](const ViewDepthResult* in_progress) {
+    nlohmann::json summary;
+    summary["weights"] = options.weights;
+    summary["iterations"] = options.iterations;
+    summary["num_views"] = options.num_views;
+    summary["device"] = options.device;
+    summary["bf16"] = options.bf16;
+    summary["adaptive_threshold"] = options.adaptive_threshold;
+    summary["threads"] = threads;
+    for (const std::string& w : scene.warnings) summary["warnings"].push_back(w);
+    summary["views"] = nlohmann::json::array();
+    const auto add = [&](const ViewDepthResult& r) {
+      summary["views"].push_back({{"name", r.name},
+                                  {"status", r.status},
+                                  {"seconds", r.seconds},
+                                  {"iterations_run", r.iterations_run},
+                                  {"depth_min", r.depth_min},
+                                  {"depth_max", r.depth_max},
+                                  {"valid_fraction", r.valid_fraction},
+                                  {"mean_confidence", r.mean_confidence},
+                                  {"width", r.width},
+                                  {"height", r.height}});
+    };
+    for (const ViewDepthResult& r : results) add(r);
+    if (in_progress != nullptr) add(*in_progress);
+    WriteFileAtomically(JoinPath(out_dir, "depth_summary.json"),
+                        [&](std::ostream& o) { o << summary.dump(2) << "\n"; }, false);
+  };
   ProgressReporter progress("depth", static_cast<int>(scene.problems.size()));
   for (const MvsProblem& problem : scene.problems) {
     const MvsView& ref = scene.views[problem.ref];
@@ -169,7 +200,6 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
       const cv::Mat depth = ToMat(out.depth[0][0]);
       const cv::Mat confidence = ToMat(out.confidence[0][0]);
       const Eigen::Matrix3d K = ScaleIntrinsics(ref.K, ref.width, ref.height, size.width, size.height);
-      WriteViewOutputs(paths, depth, confidence, K, ref.world_to_cam, problem.depth_min, problem.depth_max);
       const cv::Mat in_range = (depth >= problem.depth_min * 0.999) & (depth <= problem.depth_max * 1.001);
       result.valid_fraction = cv::countNonZero(in_range) / static_cast<double>(depth.total());
       result.mean_confidence = cv::mean(confidence)[0];
@@ -177,6 +207,9 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
       result.height = size.height;
       result.iterations_run = out.iterations_run;
       result.status = "done";
+      result.seconds = timer.ElapsedSeconds();
+      write_summary(&result);
+      WriteViewOutputs(paths, depth, confidence, K, ref.world_to_cam, problem.depth_min, problem.depth_max);
     } catch (const std::exception& e) {
       result.status = std::string("failed: ") + e.what();
       LOG_WARNING << "view " << ref.name << " failed, skipped: " << e.what();
@@ -186,29 +219,7 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
     progress.Step(ref.name);
   }
 
-  nlohmann::json summary;
-  summary["weights"] = options.weights;
-  summary["iterations"] = options.iterations;
-  summary["num_views"] = options.num_views;
-  summary["device"] = options.device;
-  summary["bf16"] = options.bf16;
-  summary["adaptive_threshold"] = options.adaptive_threshold;
-  summary["threads"] = threads;
-  for (const std::string& w : scene.warnings) summary["warnings"].push_back(w);
-  for (const ViewDepthResult& r : results) {
-    summary["views"].push_back({{"name", r.name},
-                                {"status", r.status},
-                                {"seconds", r.seconds},
-                                {"iterations_run", r.iterations_run},
-                                {"depth_min", r.depth_min},
-                                {"depth_max", r.depth_max},
-                                {"valid_fraction", r.valid_fraction},
-                                {"mean_confidence", r.mean_confidence},
-                                {"width", r.width},
-                                {"height", r.height}});
-  }
-  WriteFileAtomically(JoinPath(out_dir, "depth_summary.json"), [&](std::ostream& o) { o << summary.dump(2) << "\n"; },
-                      false);
+  write_summary(nullptr);
   return results;
 }
 

@@ -84,7 +84,9 @@ CUR_PID=0
 RUNS=0
 KLOG=/dev/null
 # Temporary names are <stem>.tmp.<pid>.<n><ext> (io/base/file_util.cc): only this run's count.
-have_depth() { local f=("$OUT"/depth_maps/*.pfm); [ ${#f[@]} -ge 1 ]; }
+# A depth map under its final name ("*.pfm" alone would also match a temporary "*.tmp.<pid>.<n>.pfm").
+final_depth_maps() { local f; for f in "$OUT"/depth_maps/*.pfm; do [[ $f == *.tmp.* ]] || echo "$f"; done; }
+have_depth() { [ -n "$(final_depth_maps)" ]; }
 have_tmp() { local f=("$OUT"/**/*.tmp."$CUR_PID".*); [ ${#f[@]} -ge 1 ]; }
 # A view output being written (not pair.txt, which every run writes first).
 have_view_tmp() { local f=("$OUT"/*/**/*.tmp."$CUR_PID".*); [ ${#f[@]} -ge 1 ]; }
@@ -109,7 +111,7 @@ finish_and_compare() {  # scenario
 OUT=$WORK/s_depth
 run_and_kill have_depth "$MVS" "${DEPTH_ARGS[@]}" --out "$OUT"
 if [ "$KILLED" = 1 ]; then
-  done_views=$(ls "$OUT"/depth_maps/*.pfm | wc -l)
+  done_views=$(final_depth_maps | wc -l)
   after_kill depth "after $done_views of $num_depth depth maps"
   finish_and_compare depth
 else

@@ -1,0 +1,63 @@
+// The default stereo model shipped in data/models/ (data/README.md, model card): it must stay
+// loadable strictly, stored as float16 that widens exactly, and find the disparity of a textured
+// pair shifted by a known amount.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "io/base/file_util.h"
+#include "stereo/core/runtime.h"
+#include "stereo/core/state_dict.h"
+#include "stereo/igev_stereo.h"
+#include "tests/testing.h"
+
+namespace igev::stereo {
+namespace {
+
+TEST(ShippedStereoModel, LoadsStrictlyAndFindsAShift) {
+  const std::string path = JoinPath(testing::SourceDir(), "data/models/igev_stereo.ckpt");
+  if (!FileExists(path)) GTEST_SKIP() << "no shipped model at " << path;
+  core::SetNumThreads();
+  const core::NamedTorchTensors tensors = core::LoadCheckpoint(path, "module.");
+  int64_t half = 0;
+  for (const auto& [name, t] : tensors) half += t.scalar_type() == torch::kFloat16;
+  EXPECT_GT(half, 300) << "the shipped file is stored as float16 (model card)";
+  IGEVStereoOptions options;
+  options.iterations = 8;
+  IGEVStereo net(options);
+  core::LoadStateDictStrict(*net, tensors, path);  // throws naming every bad key
+  const auto params = net->named_parameters();
+  for (const auto& [name, t] : tensors) {
+    if (t.scalar_type() != torch::kFloat16) continue;
+    if (const torch::Tensor* p = params.find(name)) {
+      ASSERT_EQ(p->scalar_type(), torch::kFloat32) << name;
+      EXPECT_TRUE(torch::equal(*p, t.to(torch::kFloat32))) << name << " not widened exactly";
+    }
+  }
+  net->eval();
+  torch::InferenceMode inference;
+  // A blob texture (noise blurred to a few pixels, 0..255) and the right view as the left one
+  // shifted by a constant disparity: left(x) = right(x - d).
+  torch::manual_seed(0);
+  const int64_t h = 96, w = 160, d = 7;
+  torch::Tensor noise = torch::rand({1, 3, h / 4, (w + d) / 4 + 1});
+  noise = torch::nn::functional::interpolate(
+      noise, torch::nn::functional::InterpolateFuncOptions()
+                 .size(std::vector<int64_t>{h, (w + d) / 4 * 4 + 4})
+                 .mode(torch::kBicubic)
+                 .align_corners(false));
+  noise = (noise.clamp(0, 1) * 255).round();
+  const torch::Tensor left = noise.narrow(3, d, w).contiguous();
+  const torch::Tensor right = noise.narrow(3, 0, w).contiguous();
+  const IGEVStereoOutput out = net->forward(left, right);
+  ASSERT_EQ(out.disparity.sizes(), (std::vector<int64_t>{1, 1, h, w}));
+  EXPECT_TRUE(out.disparity.isfinite().all().item<bool>());
+  // Away from the borders (the leftmost d columns have no match).
+  const torch::Tensor inner = out.disparity.narrow(2, 8, h - 16).narrow(3, 16, w - 32);
+  const float median = inner.median().item<float>();
+  const float within_1px = ((inner - static_cast<float>(d)).abs() < 1).to(torch::kFloat32).mean().item<float>();
+  EXPECT_NEAR(median, static_cast<float>(d), 0.5f);
+  EXPECT_GT(within_1px, 0.8f) << "median " << median;
+}
+
+}  // namespace
+}  // namespace igev::stereo
