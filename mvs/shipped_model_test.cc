@@ -24,14 +24,7 @@ TEST(ShippedModel, LoadsStrictlyAndRuns) {
   options.iterations = 4;
   IGEVMVS net(options);
   core::LoadStateDictStrict(*net, tensors, path);  // throws naming every bad key
-  for (const auto& [name, t] : tensors) {
-    if (t.scalar_type() != torch::kFloat16) continue;
-    const auto params = net->named_parameters();
-    if (const torch::Tensor* p = params.find(name)) {
-      ASSERT_EQ(p->scalar_type(), torch::kFloat32) << name;
-      EXPECT_TRUE(torch::equal(*p, t.to(torch::kFloat32))) << name << " not widened exactly";
-    }
-  }
+  EXPECT_EQ(core::NotLoadedExactly(*net, tensors), std::vector<std::string>{}) << "float16 not widened exactly";
   net->eval();
   torch::InferenceMode inference;
   torch::manual_seed(0);

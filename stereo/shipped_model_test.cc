@@ -25,14 +25,7 @@ TEST(ShippedStereoModel, LoadsStrictlyAndFindsAShift) {
   options.iterations = 8;
   IGEVStereo net(options);
   core::LoadStateDictStrict(*net, tensors, path);  // throws naming every bad key
-  const auto params = net->named_parameters();
-  for (const auto& [name, t] : tensors) {
-    if (t.scalar_type() != torch::kFloat16) continue;
-    if (const torch::Tensor* p = params.find(name)) {
-      ASSERT_EQ(p->scalar_type(), torch::kFloat32) << name;
-      EXPECT_TRUE(torch::equal(*p, t.to(torch::kFloat32))) << name << " not widened exactly";
-    }
-  }
+  EXPECT_EQ(core::NotLoadedExactly(*net, tensors), std::vector<std::string>{}) << "float16 not widened exactly";
   net->eval();
   torch::InferenceMode inference;
   // A blob texture (noise blurred to a few pixels, 0..255) and the right view as the left one

@@ -199,6 +199,19 @@ void LoadStateDictStrict(torch::nn::Module& module, const NamedTorchTensors& ten
   for (const auto& [name, t] : tensors) targets.at(name).copy_(t);
 }
 
+std::vector<std::string> NotLoadedExactly(const torch::nn::Module& module, const NamedTorchTensors& tensors) {
+  std::unordered_map<std::string, torch::Tensor> targets;
+  for (auto& [name, t] : ModuleStateDict(module)) targets.emplace(name, t);
+  std::vector<std::string> inexact;
+  for (const auto& [name, t] : tensors) {
+    const auto it = targets.find(name);
+    if (it == targets.end()) continue;
+    const torch::Tensor& target = it->second;
+    if (!torch::equal(target.cpu(), t.to(target.scalar_type()))) inexact.push_back(name);
+  }
+  return inexact;
+}
+
 void SaveCheckpoint(const std::string& path, const torch::nn::Module& module, const std::string& prefix,
                     const std::string& wrap_key) {
   ckpt::NamedTensors records;

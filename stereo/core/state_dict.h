@@ -66,6 +66,11 @@ StateDictMismatch CompareStateDict(const torch::nn::Module& module, const NamedT
 // missing, unexpected and mismatched key, unless CompareStateDict(...).ok(); nothing is copied then.
 void LoadStateDictStrict(torch::nn::Module& module, const NamedTorchTensors& tensors, const std::string& source);
 
+// After loading: the names of `tensors` whose module parameter or buffer is not exactly the file's
+// tensor converted to the module's dtype (a float16 file must widen to float32 exactly). Names not
+// in the module are ignored (LoadStateDictStrict reports them).
+std::vector<std::string> NotLoadedExactly(const torch::nn::Module& module, const NamedTorchTensors& tensors);
+
 // Saves the module's state dict in the authors' format: names prefixed with `prefix`, wrapped in
 // {wrap_key: ...} unless wrap_key is "". Atomic. torch.load reads it.
 void SaveCheckpoint(const std::string& path, const torch::nn::Module& module, const std::string& prefix = "module.",

@@ -181,6 +181,14 @@ TEST(StateDict, HalfPrecisionCheckpointLoadsIntoFloatModule) {
   EXPECT_EQ(b->conv_stem->weight.scalar_type(), torch::kFloat32);
   EXPECT_TRUE(torch::equal(b->conv_stem->weight, a->conv_stem->weight.to(torch::kFloat16).to(torch::kFloat32)));
   EXPECT_EQ(b->bn1->num_batches_tracked.item<int64_t>(), 3);
+  EXPECT_EQ(NotLoadedExactly(*b, loaded), std::vector<std::string>{});
+  // A parameter changed after loading, and a buffer, are reported by name.
+  {
+    torch::NoGradGuard no_grad;
+    b->conv_stem->weight.view(-1)[0].add_(1e-3);
+    b->bn1->running_mean.view(-1)[1].add_(1e-3);
+  }
+  EXPECT_EQ(NotLoadedExactly(*b, loaded), (std::vector<std::string>{"conv_stem.weight", "bn1.running_mean"}));
 }
 
 TEST(StateDict, ToTorchHonoursViewsAndDtypes) {
