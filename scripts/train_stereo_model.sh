@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Trains the default IGEV-Stereo model on CPU, resumably: renders the synthetic Scene Flow-layout
+# training and held-out sets once (skipped when present), then runs `igev_train stereo --resume auto`,
+# so every invocation continues from the last checkpoint in WORK/run (data/README.md, model card).
+#
+#   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
+#
+# Environment: STEPS (total steps of the one-cycle run, default 20000), THREADS (default 1: with
+# other work on the machine one thread is much faster than two fighting for cores), BIN (default
+# build/bin). Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_stereo.ckpt --fp16`.
+set -euo pipefail
+WORK=$(realpath -m "${1:?usage: scripts/train_stereo_model.sh WORK [igev_train args]}")
+shift
+cd "$(dirname "$0")/.."
+BIN=$(realpath -m "${BIN:-build/bin}")
+STEPS=${STEPS:-20000}
+THREADS=${THREADS:-1}
+mkdir -p "$WORK"
+
+# The texture bank: photographs from the Debian packages scripts/install_deps.sh installs (licences
+# in data/README.md), linked into one folder. Never ../shared/data.
+TEX=$WORK/textures
+if [ ! -d "$TEX" ]; then
+  mkdir -p "$TEX.tmp"
+  n=0
+  for dir in /usr/share/mypaint/backgrounds /usr/share/backgrounds/mate/nature /usr/share/games/colobot/textures; do
+    [ -d "$dir" ] || { echo "train_stereo_model: missing $dir (run scripts/install_deps.sh)" >&2; exit 1; }
+    while IFS= read -r -d '' f; do
+      case "$f" in */interface/*) continue ;; esac
+      n=$((n + 1))
+      ln -s "$f" "$TEX.tmp/$(printf %04d $n)_$(basename "$f")"
+    done < <(find "$dir" -type f \( -iname '*.png' -o -iname '*.jpg' -o -iname '*.jpeg' \) -print0 | sort -z)
+  done
+  mv "$TEX.tmp" "$TEX"
+fi
+
+# igev_synth skips scenes that are already finished, so an interrupted render also resumes.
+"$BIN/igev_synth" --kind stereo --out "$WORK/stereo_train" --num-scenes 100 --frames 5 --seed 2026 \
+  --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
+"$BIN/igev_synth" --kind stereo --out "$WORK/stereo_val" --split TEST --num-scenes 4 --frames 4 --seed 12345 \
+  --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
+
+"$BIN/igev_train" stereo --data "$WORK/stereo_train" --val-data "$WORK/stereo_val" --out "$WORK/run" \
+  --resume auto --batch 2 --crop 160x320 --iters 6 --val-iters 16 --steps "$STEPS" \
+  --checkpoint-every 50 --keep-checkpoints 3 --val-every 250 --val-samples 8 --threads "$THREADS" \
+  --seed 2026 --log-every 10 "$@"
