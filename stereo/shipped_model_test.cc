@@ -32,10 +32,10 @@ TEST(ShippedStereoModel, LoadsStrictlyAndFindsAShift) {
   // shifted by a constant disparity: left(x) = right(x - d).
   torch::manual_seed(0);
   const int64_t h = 96, w = 160, d = 7;
-  torch::Tensor noise = torch::rand({1, 3, h / 4, (w + d) / 4 + 1});
+  torch::Tensor noise = torch::rand({1, 3, h / 4, (w + d) / 4});
   noise = torch::nn::functional::interpolate(
       noise, torch::nn::functional::InterpolateFuncOptions()
-                 .size(std::vector<int64_t>{h, (w + d) / 4 * 4 + 4})
+                 .size(std::vector<int64_t>{h, w + d})
                  .mode(torch::kBicubic)
                  .align_corners(false));
   noise = (noise.clamp(0, 1) * 255).round();

@@ -183,6 +183,15 @@ StateDictMismatch CompareStateDict(const torch::nn::Module& module, const NamedT
   return result;
 }
 
+namespace {
+// The module's parameters and buffers by state-dict name (they share storage with the module).
+std::unordered_map<std::string, torch::Tensor> StateDictByName(const torch::nn::Module& module) {
+  std::unordered_map<std::string, torch::Tensor> by_name;
+  for (auto& [name, t] : ModuleStateDict(module)) by_name.emplace(name, t);
+  return by_name;
+}
+}  // namespace
+
 void LoadStateDictStrict(torch::nn::Module& module, const NamedTorchTensors& tensors, const std::string& source) {
   const StateDictMismatch mismatch = CompareStateDict(module, tensors);
   if (!mismatch.ok()) {
@@ -193,15 +202,13 @@ void LoadStateDictStrict(torch::nn::Module& module, const NamedTorchTensors& ten
       << mismatch.Report();
     throw Error(s.str());
   }
-  std::unordered_map<std::string, torch::Tensor> targets;
-  for (auto& [name, t] : ModuleStateDict(module)) targets.emplace(name, t);
+  const std::unordered_map<std::string, torch::Tensor> targets = StateDictByName(module);
   torch::NoGradGuard no_grad;
   for (const auto& [name, t] : tensors) targets.at(name).copy_(t);
 }
 
 std::vector<std::string> NotLoadedExactly(const torch::nn::Module& module, const NamedTorchTensors& tensors) {
-  std::unordered_map<std::string, torch::Tensor> targets;
-  for (auto& [name, t] : ModuleStateDict(module)) targets.emplace(name, t);
+  const std::unordered_map<std::string, torch::Tensor> targets = StateDictByName(module);
   std::vector<std::string> inexact;
   for (const auto& [name, t] : tensors) {
     const auto it = targets.find(name);
