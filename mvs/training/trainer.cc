@@ -63,6 +63,7 @@ nlohmann::json OptionsJson(const TrainOptions& o) {
   j["lr_schedule"] = LrScheduleModeName(o.lr_schedule);
   j["schedule_steps"] = o.schedule_steps > 0 ? o.schedule_steps : o.steps + 100;
   j["bf16"] = o.bf16;
+  if (!o.warm_start.empty()) j["warm_start"] = {{"file", o.warm_start}, {"prefixes", o.warm_start_prefixes}};
   j["seed"] = o.seed;
   j["num_views"] = o.num_views;
   j["robust"] = o.robust;
@@ -139,6 +140,11 @@ void TrainOptions::Check() const {
   THROW_CHECK_GE(val_every, 0) << "TrainOptions.val_every";
   THROW_CHECK_GE(log_every, 1) << "TrainOptions.log_every";
   THROW_CHECK_GE(run_steps, 0) << "TrainOptions.run_steps";
+  THROW_CHECK(init_weights.empty() || warm_start.empty())
+      << "TrainOptions: init_weights and warm_start are exclusive (all weights, or the matching ones)";
+  THROW_CHECK(!eval_only || warm_start.empty())
+      << "TrainOptions: evaluation needs complete weights (init_weights or resume), not a warm start";
+  THROW_CHECK(warm_start_prefixes.empty() || !warm_start.empty()) << "TrainOptions: warm_start_prefixes without warm_start";
   // Measured: LibTorch 1.13's CPU backward has no bfloat16 kernel for ReLU6 (the MobileNetV2
   // backbone): "hardshrink_backward_cpu not implemented for 'BFloat16'".
   THROW_CHECK(!bf16 || device != "cpu")
@@ -235,6 +241,13 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
   } else if (!options.init_weights.empty()) {
     core::LoadStateDictStrict(net, core::LoadCheckpoint(options.init_weights, "module."), options.init_weights);
     LOG_INFO << "Initial weights from " << options.init_weights;
+  } else if (!options.warm_start.empty()) {
+    const core::PartialLoad load = core::LoadStateDictMatching(
+        net, core::LoadCheckpoint(options.warm_start, "module."), options.warm_start_prefixes);
+    THROW_CHECK(!load.loaded.empty()) << options.warm_start << ": no tensor matches the network by name and shape";
+    LOG_INFO << "Warm start from " << options.warm_start << ": " << load.loaded.size() << " tensors copied, "
+             << load.skipped.size() << " of the file's selected tensors skipped (other shape or absent), "
+             << load.untouched.size() << " of the network's left at their initialisation";
   }
   net.to(device);
 

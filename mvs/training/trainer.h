@@ -34,6 +34,10 @@ struct TrainOptions {
                                // in output_dir if any, "" = fresh start
   std::string init_weights;    // start from these weights (any checkpoint in the authors' format)
                                // with a fresh optimiser; ignored when resuming
+  std::string warm_start;      // or: copy only the tensors whose names (and shapes) match, e.g. the
+                               // shipped IGEV-MVS model's feature network into IGEV-Stereo; the rest
+                               // keeps its fresh initialisation. Ignored when resuming.
+  std::vector<std::string> warm_start_prefixes;  // names to take from warm_start (empty = all matching)
   int64_t steps = 1000;        // optimiser steps in total (train_stereo.py --num_steps 200000); with
                                // schedule_steps = 0 it also sets the LR schedule's length, so keep it
                                // unchanged when resuming (or pin schedule_steps)

@@ -219,6 +219,36 @@ std::vector<std::string> NotLoadedExactly(const torch::nn::Module& module, const
   return inexact;
 }
 
+PartialLoad LoadStateDictMatching(torch::nn::Module& module, const NamedTorchTensors& tensors,
+                                  const std::vector<std::string>& prefixes) {
+  const std::unordered_map<std::string, torch::Tensor> targets = StateDictByName(module);
+  const auto selected = [&](const std::string& name) {
+    if (prefixes.empty()) return true;
+    for (const auto& p : prefixes) {
+      if (name.compare(0, p.size(), p) == 0) return true;
+    }
+    return false;
+  };
+  PartialLoad result;
+  std::unordered_set<std::string> loaded;
+  torch::NoGradGuard no_grad;
+  for (const auto& [name, t] : tensors) {
+    if (!selected(name)) continue;
+    const auto it = targets.find(name);
+    if (it == targets.end() || it->second.sizes() != t.sizes() ||
+        it->second.is_floating_point() != t.is_floating_point() || !loaded.insert(name).second) {
+      result.skipped.push_back(name);
+      continue;
+    }
+    it->second.copy_(t);
+    result.loaded.push_back(name);
+  }
+  for (const auto& [name, t] : ModuleStateDict(module)) {
+    if (!loaded.count(name)) result.untouched.push_back(name);
+  }
+  return result;
+}
+
 void SaveCheckpoint(const std::string& path, const torch::nn::Module& module, const std::string& prefix,
                     const std::string& wrap_key) {
   ckpt::NamedTensors records;

@@ -66,6 +66,18 @@ StateDictMismatch CompareStateDict(const torch::nn::Module& module, const NamedT
 // missing, unexpected and mismatched key, unless CompareStateDict(...).ok(); nothing is copied then.
 void LoadStateDictStrict(torch::nn::Module& module, const NamedTorchTensors& tensors, const std::string& source);
 
+// Warm start from another network's weights (e.g. the shipped IGEV-MVS model into IGEV-Stereo, whose
+// feature network, hourglass and GRU share most names and shapes): copies every tensor whose name
+// starts with one of `prefixes` (all names if empty) and whose name, shape and dtype class match a
+// parameter or buffer of the module. Returns the names copied; everything else keeps its value.
+struct PartialLoad {
+  std::vector<std::string> loaded;
+  std::vector<std::string> skipped;   // in the file and selected by prefix, but absent or of another shape
+  std::vector<std::string> untouched; // module entries not loaded (left at their initialisation)
+};
+PartialLoad LoadStateDictMatching(torch::nn::Module& module, const NamedTorchTensors& tensors,
+                                  const std::vector<std::string>& prefixes = {});
+
 // After loading: the names of `tensors` whose module parameter or buffer is not exactly the file's
 // tensor converted to the module's dtype (a float16 file must widen to float32 exactly). Names not
 // in the module are ignored (LoadStateDictStrict reports them).

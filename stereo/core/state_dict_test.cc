@@ -191,6 +191,35 @@ TEST(StateDict, HalfPrecisionCheckpointLoadsIntoFloatModule) {
   EXPECT_EQ(NotLoadedExactly(*b, loaded), (std::vector<std::string>{"conv_stem.weight", "bn1.running_mean"}));
 }
 
+TEST(StateDict, WarmStartCopiesOnlyMatchingNamesAndShapes) {
+  // A net whose head has another width (as IGEV-MVS's heads differ from IGEV-Stereo's): the stem and
+  // the residual block are copied, the head's weight/bias of another shape are skipped and keep
+  // their initialisation; a prefix list narrows the copy further.
+  TinyNet source(/*out_channels=*/6);
+  Randomize(*source, 7);
+  const NamedTorchTensors tensors = ModuleStateDict(*source);
+  TinyNet target(/*out_channels=*/4);
+  const torch::Tensor head_before = target->head[1]->as<nn::Conv2d>()->weight.clone();
+  const PartialLoad all = LoadStateDictMatching(*target, tensors);
+  EXPECT_EQ(all.skipped, (std::vector<std::string>{"head.1.weight", "head.1.bias"}));
+  EXPECT_EQ(all.untouched, (std::vector<std::string>{"head.1.weight", "head.1.bias"}));
+  EXPECT_EQ(all.loaded.size() + 2, tensors.size());
+  EXPECT_TRUE(torch::equal(target->conv_stem->weight, source->conv_stem->weight));
+  EXPECT_TRUE(torch::equal(target->layer1->norm3->running_var, source->layer1->norm3->running_var));
+  EXPECT_EQ(target->bn1->num_batches_tracked.item<int64_t>(), 7);
+  EXPECT_TRUE(torch::equal(target->head[1]->as<nn::Conv2d>()->weight, head_before));
+
+  TinyNet narrow(/*out_channels=*/6);
+  const torch::Tensor conv1_before = narrow->layer1->conv1->weight.clone();
+  const PartialLoad stem_only = LoadStateDictMatching(*narrow, tensors, {"conv_stem.", "bn1."});
+  EXPECT_EQ(stem_only.loaded,
+            (std::vector<std::string>{"conv_stem.weight", "bn1.weight", "bn1.bias", "bn1.running_mean",
+                                      "bn1.running_var", "bn1.num_batches_tracked"}));
+  EXPECT_TRUE(stem_only.skipped.empty());
+  EXPECT_TRUE(torch::equal(narrow->conv_stem->weight, source->conv_stem->weight));
+  EXPECT_TRUE(torch::equal(narrow->layer1->conv1->weight, conv1_before));
+}
+
 TEST(StateDict, ToTorchHonoursViewsAndDtypes) {
   // A 3x4 float storage viewed transposed from offset 1: elements 1,5,9 / 2,6,10 / ...
   auto bytes = std::make_shared<std::vector<uint8_t>>(4 * 13);
