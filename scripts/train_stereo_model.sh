@@ -6,8 +6,14 @@
 #   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000), THREADS (default 1: with
-# other work on the machine one thread is much faster than two fighting for cores), BIN (default
-# build/bin). Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_stereo.ckpt --fp16`.
+# other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
+# full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
+# since with autogroups nice only orders processes of one session), BIN (default
+# build/bin), WARM_START (default data/models/igev_mvs.ckpt: the shipped MVS model's feature network,
+# hourglass and GRU start the fresh run, which then reached the from-scratch run's step-400 validation
+# at step 200; "" = from scratch; ignored once the run has a checkpoint). To go on from the shipped
+# stereo model instead, pass --init-weights data/models/igev_stereo.ckpt with WARM_START="".
+# Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_stereo.ckpt --fp16`.
 set -euo pipefail
 WORK=$(realpath -m "${1:?usage: scripts/train_stereo_model.sh WORK [igev_train args]}")
 shift
@@ -15,6 +21,9 @@ cd "$(dirname "$0")/.."
 BIN=$(realpath -m "${BIN:-build/bin}")
 STEPS=${STEPS:-20000}
 THREADS=${THREADS:-1}
+WARM_START=${WARM_START-data/models/igev_mvs.ckpt}
+warm=()
+[ -n "$WARM_START" ] && warm=(--warm-start "$WARM_START")
 mkdir -p "$WORK"
 
 # The texture bank: photographs from the Debian packages scripts/install_deps.sh installs (licences
@@ -43,4 +52,4 @@ fi
 "$BIN/igev_train" stereo --data "$WORK/stereo_train" --val-data "$WORK/stereo_val" --out "$WORK/run" \
   --resume auto --batch 2 --crop 160x320 --iters 6 --val-iters 16 --steps "$STEPS" \
   --checkpoint-every 50 --keep-checkpoints 3 --val-every 250 --val-samples 8 --threads "$THREADS" \
-  --seed 2026 --log-every 10 "$@"
+  --seed 2026 --log-every 10 "${warm[@]}" "$@"

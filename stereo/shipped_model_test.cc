@@ -29,7 +29,7 @@ TEST(ShippedStereoModel, LoadsStrictlyAndFindsAShift) {
   net->eval();
   torch::InferenceMode inference;
   // A blob texture (noise blurred to a few pixels, 0..255) and the right view as the left one
-  // shifted by a constant disparity: left(x) = right(x - d).
+  // shifted by a constant disparity.
   torch::manual_seed(0);
   const int64_t h = 96, w = 160, d = 7;
   torch::Tensor noise = torch::rand({1, 3, h / 4, (w + d) / 4});
@@ -39,8 +39,10 @@ TEST(ShippedStereoModel, LoadsStrictlyAndFindsAShift) {
                  .mode(torch::kBicubic)
                  .align_corners(false));
   noise = (noise.clamp(0, 1) * 255).round();
-  const torch::Tensor left = noise.narrow(3, d, w).contiguous();
-  const torch::Tensor right = noise.narrow(3, 0, w).contiguous();
+  // left(x) = noise(x) and right(x) = noise(x + d), so right(x - d) = left(x): a positive disparity d.
+  const torch::Tensor left = noise.narrow(3, 0, w).contiguous();
+  const torch::Tensor right = noise.narrow(3, d, w).contiguous();
+  ASSERT_TRUE(torch::equal(right.narrow(3, 0, w - d), left.narrow(3, d, w - d))) << "right(x - d) = left(x)";
   const IGEVStereoOutput out = net->forward(left, right);
   ASSERT_EQ(out.disparity.sizes(), (std::vector<int64_t>{1, 1, h, w}));
   EXPECT_TRUE(out.disparity.isfinite().all().item<bool>());
