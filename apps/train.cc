@@ -38,8 +38,7 @@ void AddTrainOptions(CLI::App* cmd, igev::training::TrainOptions* o, std::string
   cmd->add_option("--init-weights", o->init_weights, "start from these weights with a fresh optimiser");
   cmd->add_option("--warm-start", o->warm_start,
                   "copy the tensors of this checkpoint whose names and shapes match (e.g. the shipped MVS "
-                  "model into a stereo net), fresh optimiser")
-      ->excludes("--init-weights");
+                  "model into a stereo net), fresh optimiser; not with --init-weights");
   cmd->add_option("--warm-start-prefixes", o->warm_start_prefixes,
                   "only names starting with these (e.g. feature. stem_2. stem_4.); default all matching");
   cmd->add_option("--steps", o->steps, "optimiser steps in total")->check(CLI::PositiveNumber);

@@ -72,7 +72,8 @@ void LoadStateDictStrict(torch::nn::Module& module, const NamedTorchTensors& ten
 // parameter or buffer of the module. Returns the names copied; everything else keeps its value.
 struct PartialLoad {
   std::vector<std::string> loaded;
-  std::vector<std::string> skipped;   // in the file and selected by prefix, but absent or of another shape
+  std::vector<std::string> skipped;   // in the file and selected by prefix, but absent from the module,
+                                      // of another shape or dtype class, or a repeated name
   std::vector<std::string> untouched; // module entries not loaded (left at their initialisation)
 };
 PartialLoad LoadStateDictMatching(torch::nn::Module& module, const NamedTorchTensors& tensors,
