@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   std::string kind = "demo";
   std::string output_dir;
   int num_scenes = 10, first_scene = 0, views = 0, frames = 5, width = 0, height = 0, lights = 7;
-  int supersample = 0;
+  int supersample = 0, slanted_planes = 0;
   uint64_t seed = 0;
   bool seed_given = false;
   std::string texture_dir, split = "TRAIN";
@@ -53,6 +53,9 @@ int main(int argc, char** argv) {
   app.add_option("--split", split, "stereo: Scene Flow split folder (TRAIN or TEST)");
   app.add_option("--min-max-disparity", min_disp, "stereo: lower bound of each frame's largest disparity (px)");
   app.add_option("--max-max-disparity", max_disp, "stereo: upper bound of each frame's largest disparity (px)");
+  app.add_option("--slanted-planes", slanted_planes,
+                 "stereo: up to this many large boards per scene, tilted up to 70 degrees (default 0)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--supersample", supersample, "anti-aliasing rays per pixel and axis, 1-4 (default 2)")
       ->check(CLI::Range(0, 4));
   app.add_flag("--no-effects", no_effects, "no camera effects (noise, blur, JPEG, exposure/gamma jitter)");
@@ -110,6 +113,7 @@ int main(int argc, char** argv) {
       options.seed = seed;
       options.min_max_disparity = min_disp;
       options.max_max_disparity = max_disp;
+      options.scene.max_slanted_planes = slanted_planes;
       options.render.supersample = supersample > 0 ? supersample : 2;
       options.render.shadows = !no_shadows;
       options.textures.texture_dir = texture_dir;

@@ -203,7 +203,8 @@ Scene GenerateTabletopScene(const TabletopSceneOptions& options, TextureBank& ba
 
 bool FlyingSceneOptions::Check() const {
   return min_objects >= 0 && min_objects <= max_objects && min_depth > 0 && min_depth < max_depth &&
-         fov_degrees > 5 && fov_degrees < 170 && aspect > 0 && scale > 0;
+         fov_degrees > 5 && fov_degrees < 170 && aspect > 0 && scale > 0 &&
+         max_slanted_planes >= 0;
 }
 
 Scene GenerateFlyingScene(const FlyingSceneOptions& options, TextureBank& bank, Rng& rng) {
@@ -232,6 +233,31 @@ Scene GenerateFlyingScene(const FlyingSceneOptions& options, TextureBank& bank, 
     SceneObject object = RandomObject(RandomShape(rng), 0.6f * size, size, bank, rng);
     object.position = Eigen::Vector3f(x, depth, -y);  // camera x right, y down, z forward = world +y
     scene.objects.push_back(std::move(object));
+  }
+  if (options.max_slanted_planes > 0) {
+    Rng plane_rng = rng.Fork(0x51a7);  // its own stream: the objects above do not change
+    const int planes = plane_rng.UniformInt(0, options.max_slanted_planes);
+    for (int i = 0; i < planes; ++i) {
+      const double inv = plane_rng.Uniform(1.0 / options.max_depth, 1.0 / options.min_depth);
+      const float depth = static_cast<float>(1.0 / inv);
+      const float x = depth * tan_x * static_cast<float>(plane_rng.Uniform(-0.9, 0.9));
+      const float y = depth * tan_y * static_cast<float>(plane_rng.Uniform(-0.9, 0.9));
+      const float width = 2 * depth * tan_x * static_cast<float>(plane_rng.LogUniform(0.3, 1.2));
+      const float height = 2 * depth * tan_y * static_cast<float>(plane_rng.LogUniform(0.3, 1.2));
+      // Plane x = world x, plane y = world z (up): its normal x cross y = -y faces the camera; then
+      // turned about the vertical (yaw) and the horizontal (pitch) axis, so it still faces the camera.
+      const float yaw = static_cast<float>(plane_rng.Uniform(-70, 70) * M_PI / 180);
+      const float pitch = static_cast<float>(plane_rng.Uniform(-55, 55) * M_PI / 180);
+      // No corner nearer than half the centre's depth (each turn brings one at most a quarter nearer):
+      // with the baseline set by the nearest surface, a board reaching the camera would squeeze every
+      // other disparity to nothing.
+      const float w = std::min(width, 0.5f * depth / std::max(std::abs(std::sin(yaw)), 1e-3f));
+      const float h = std::min(height, 0.5f * depth / std::max(std::abs(std::sin(pitch)), 1e-3f));
+      const Eigen::Matrix3f tilt = (Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitZ()) *
+                                    Eigen::AngleAxisf(pitch, Eigen::Vector3f::UnitX())).toRotationMatrix();
+      scene.objects.push_back(MakePlaneObject(w, h, tilt * FrameFromAxes(ex, ez),
+                                              Eigen::Vector3f(x, depth, -y), bank, plane_rng));
+    }
   }
   scene.focus = Eigen::Vector3f(0, 0.5f * (options.min_depth + options.max_depth), 0);
   scene.radius = options.max_depth;

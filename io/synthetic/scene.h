@@ -103,6 +103,11 @@ struct FlyingSceneOptions {
   float fov_degrees = 60;   // horizontal field of view they are spread over (plus a margin)
   float aspect = 4.0f / 3;  // height / width of that field is 1 / aspect
   float scale = 1.0f;
+  // Large flat boards (0..max per scene) tilted up to 70 degrees away from the camera, at random depths:
+  // the slanted planes of real scenes (Middlebury's tables, walls, Wood2's boards), which the small
+  // objects and the far room walls alone do not teach. Drawn from their own random stream, so a set
+  // rendered with 0 is unchanged.
+  int max_slanted_planes = 0;
 
   bool Check() const;
 };

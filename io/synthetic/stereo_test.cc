@@ -9,6 +9,7 @@
 #include "io/depth_io.h"
 #include "io/image_io.h"
 #include "io/synthetic/datasets.h"
+#include "io/synthetic/scene.h"
 #include "tests/testing.h"
 
 namespace igev::synthetic {
@@ -88,6 +89,39 @@ TEST(StereoSet, RightImageAtDisparityReproducesLeft) {
     }
   }
   EXPECT_GT(shifted_sum / shifted_count, 1.5 * mean_error);
+}
+
+TEST(FlyingScene, SlantedPlanesAreAddedWithoutChangingTheRestAndFaceTheCamera) {
+  TextureBankOptions texture_options;
+  texture_options.size = 64;
+  TextureBank bank(texture_options);
+  FlyingSceneOptions plain;
+  plain.min_objects = plain.max_objects = 5;
+  FlyingSceneOptions slanted = plain;
+  slanted.max_slanted_planes = 3;
+  int boards = 0;
+  for (uint64_t seed = 0; seed < 8; ++seed) {
+    Rng rng_a(seed), rng_b(seed);
+    const Scene a = GenerateFlyingScene(plain, bank, rng_a);
+    const Scene b = GenerateFlyingScene(slanted, bank, rng_b);
+    ASSERT_GE(b.objects.size(), a.objects.size());
+    ASSERT_LE(b.objects.size(), a.objects.size() + 3);
+    for (size_t i = 0; i < a.objects.size(); ++i) {
+      EXPECT_EQ(a.objects[i].shape, b.objects[i].shape);
+      EXPECT_EQ(a.objects[i].position, b.objects[i].position) << "seed " << seed << " object " << i;
+    }
+    for (size_t i = a.objects.size(); i < b.objects.size(); ++i, ++boards) {
+      const SceneObject& board = b.objects[i];
+      EXPECT_EQ(board.shape, ShapeKind::kPlane);
+      // The camera sits at the origin looking along +y: the board's normal points back at it, and no
+      // corner comes nearer than half the nearest object depth.
+      EXPECT_LT((board.world_from_object * Eigen::Vector3f::UnitZ()).y(), -0.3f);
+      for (const auto& v : board.mesh.vertices) {
+        EXPECT_GE((board.world_from_object * v + board.position).y(), 0.5f * plain.min_depth - 1e-3f);
+      }
+    }
+  }
+  EXPECT_GT(boards, 4) << "8 scenes with up to 3 boards each";
 }
 
 }  // namespace
