@@ -5,14 +5,24 @@
 #
 #   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
 #
-# Environment: STEPS (total steps of the one-cycle run, default 20000), THREADS (default 1: with
+# The shipped model is two such runs (model card):
+#   STEPS=800 scripts/train_stereo_model.sh W1                      # stage 1: warm start from the MVS model
+#   STAGE=2 INIT=W1/run/checkpoints/step_0000800.ckpt STEPS=900 scripts/train_stereo_model.sh W2
+# (session 7's stage 2 started from the float16 export of that checkpoint, shipped before it).
+# Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
+# INIT with a fresh optimiser and one-cycle. To go on from the shipped model, use STAGE=2 (or 1) with
+# INIT=data/models/igev_stereo.ckpt and a new SEED.
+#
+# Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
+# STAGE (1 or 2: which training set, default 1), INIT (start from these weights, fresh optimiser;
+# replaces the warm start), SEED (training seed, default 2026 in stage 1 and 2028 in stage 2),
+# THREADS (default 1: with
 # other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
 # full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
 # since with autogroups nice only orders processes of one session), BIN (default
 # build/bin), WARM_START (default data/models/igev_mvs.ckpt: the shipped MVS model's feature network,
 # hourglass and GRU start the fresh run, which then reached the from-scratch run's step-400 validation
-# at step 200; "" = from scratch; ignored once the run has a checkpoint). To go on from the shipped
-# stereo model instead, pass --init-weights data/models/igev_stereo.ckpt with WARM_START="".
+# at step 200; "" = from scratch; ignored once the run has a checkpoint, and when INIT is given).
 # Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_stereo.ckpt --fp16`.
 set -euo pipefail
 WORK=$(realpath -m "${1:?usage: scripts/train_stereo_model.sh WORK [igev_train args]}")
@@ -21,9 +31,21 @@ cd "$(dirname "$0")/.."
 BIN=$(realpath -m "${BIN:-build/bin}")
 STEPS=${STEPS:-20000}
 THREADS=${THREADS:-1}
+STAGE=${STAGE:-1}
+INIT=${INIT:-}
 WARM_START=${WARM_START-data/models/igev_mvs.ckpt}
-warm=()
-[ -n "$WARM_START" ] && warm=(--warm-start "$WARM_START")
+case "$STAGE" in
+  1) SEED=${SEED:-2026}; scenes=(--first-scene 0 --num-scenes 100); train_set=stereo_train ;;
+  2) SEED=${SEED:-2028}; scenes=(--first-scene 100 --num-scenes 100 --slanted-planes 3); train_set=stereo_boards ;;
+  *) echo "train_stereo_model: STAGE must be 1 or 2, not '$STAGE'" >&2; exit 1 ;;
+esac
+start=()
+if [ -n "$INIT" ]; then
+  [ -f "$INIT" ] || { echo "train_stereo_model: INIT file $INIT does not exist" >&2; exit 1; }
+  start=(--init-weights "$(realpath "$INIT")")
+elif [ -n "$WARM_START" ]; then
+  start=(--warm-start "$WARM_START")
+fi
 mkdir -p "$WORK"
 
 # The texture bank: photographs from the Debian packages scripts/install_deps.sh installs (licences
@@ -44,12 +66,12 @@ if [ ! -d "$TEX" ]; then
 fi
 
 # igev_synth skips scenes that are already finished, so an interrupted render also resumes.
-"$BIN/igev_synth" --kind stereo --out "$WORK/stereo_train" --num-scenes 100 --frames 5 --seed 2026 \
+"$BIN/igev_synth" --kind stereo --out "$WORK/$train_set" "${scenes[@]}" --frames 5 --seed 2026 \
   --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
 "$BIN/igev_synth" --kind stereo --out "$WORK/stereo_val" --split TEST --num-scenes 4 --frames 4 --seed 12345 \
   --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
 
-"$BIN/igev_train" stereo --data "$WORK/stereo_train" --val-data "$WORK/stereo_val" --out "$WORK/run" \
+"$BIN/igev_train" stereo --data "$WORK/$train_set" --val-data "$WORK/stereo_val" --out "$WORK/run" \
   --resume auto --batch 2 --crop 160x320 --iters 6 --val-iters 16 --steps "$STEPS" \
   --checkpoint-every 50 --keep-checkpoints 3 --val-every 250 --val-samples 8 --threads "$THREADS" \
-  --seed 2026 --log-every 10 "${warm[@]}" "$@"
+  --seed "$SEED" --log-every 10 "${start[@]}" "$@"
