@@ -113,9 +113,10 @@ TEST(FlyingScene, SlantedPlanesAreAddedWithoutChangingTheRestAndFaceTheCamera) {
     for (size_t i = a.objects.size(); i < b.objects.size(); ++i, ++boards) {
       const SceneObject& board = b.objects[i];
       EXPECT_EQ(board.shape, ShapeKind::kPlane);
-      // The camera sits at the origin looking along +y: the board's normal points back at it, and no
-      // corner comes nearer than half the nearest object depth.
-      EXPECT_LT((board.world_from_object * Eigen::Vector3f::UnitZ()).y(), -0.3f);
+      // The camera sits at the origin looking along +y: the board's normal points back at it (its y is
+      // -cos(yaw) cos(pitch), at most -cos 70 cos 55 = -0.196), and no corner comes nearer than half
+      // the nearest object depth.
+      EXPECT_LT((board.world_from_object * Eigen::Vector3f::UnitZ()).y(), -0.19f);
       for (const auto& v : board.mesh.vertices) {
         EXPECT_GE((board.world_from_object * v + board.position).y(), 0.5f * plain.min_depth - 1e-3f);
       }
