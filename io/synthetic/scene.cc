@@ -95,6 +95,11 @@ SceneObject MakePlaneObject(float width, float height, const Eigen::Matrix3f& ro
   return object;
 }
 
+// A depth between the options' bounds with its inverse uniform, so disparities are spread evenly.
+float DrawFlyingDepth(const FlyingSceneOptions& options, Rng& rng) {
+  return static_cast<float>(1.0 / rng.Uniform(1.0 / options.max_depth, 1.0 / options.min_depth));
+}
+
 }  // namespace
 
 float Lighting::NominalExposure() const {
@@ -224,9 +229,7 @@ Scene GenerateFlyingScene(const FlyingSceneOptions& options, TextureBank& bank, 
   const float tan_y = tan_x / options.aspect;
   const int count = rng.UniformInt(options.min_objects, options.max_objects);
   for (int i = 0; i < count; ++i) {
-    // Inverse depth uniform, so disparities are spread evenly.
-    const double inv = rng.Uniform(1.0 / options.max_depth, 1.0 / options.min_depth);
-    const float depth = static_cast<float>(1.0 / inv);
+    const float depth = DrawFlyingDepth(options, rng);
     const float x = depth * tan_x * static_cast<float>(rng.Uniform(-1.2, 1.2));
     const float y = depth * tan_y * static_cast<float>(rng.Uniform(-1.2, 1.2));
     const float size = depth * static_cast<float>(rng.LogUniform(0.08, 0.5));
@@ -238,8 +241,7 @@ Scene GenerateFlyingScene(const FlyingSceneOptions& options, TextureBank& bank, 
     Rng plane_rng = rng.Fork(0x51a7);  // its own stream: the objects above do not change
     const int planes = plane_rng.UniformInt(0, options.max_slanted_planes);
     for (int i = 0; i < planes; ++i) {
-      const double inv = plane_rng.Uniform(1.0 / options.max_depth, 1.0 / options.min_depth);
-      const float depth = static_cast<float>(1.0 / inv);
+      const float depth = DrawFlyingDepth(options, plane_rng);
       const float x = depth * tan_x * static_cast<float>(plane_rng.Uniform(-0.9, 0.9));
       const float y = depth * tan_y * static_cast<float>(plane_rng.Uniform(-0.9, 0.9));
       const float width = 2 * depth * tan_x * static_cast<float>(plane_rng.LogUniform(0.3, 1.2));

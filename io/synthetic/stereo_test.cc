@@ -1,5 +1,6 @@
 // Stereo ground truth: in a generated Scene Flow-layout pair, the right image sampled at x - d
-// reproduces the left image, and the disparities span the requested range.
+// reproduces the left image, and the disparities span the requested range. Also the flying scenes'
+// slanted boards, which only the stereo sets use.
 #include <cmath>
 
 #include <gtest/gtest.h>
