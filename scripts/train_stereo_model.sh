@@ -27,12 +27,13 @@
 set -euo pipefail
 WORK=$(realpath -m "${1:?usage: scripts/train_stereo_model.sh WORK [igev_train args]}")
 shift
+# INIT, like WORK, is relative to the caller's folder (BIN and WARM_START to the repository).
+INIT=${INIT:+$(realpath -m "$INIT")}
 cd "$(dirname "$0")/.."
 BIN=$(realpath -m "${BIN:-build/bin}")
 STEPS=${STEPS:-20000}
 THREADS=${THREADS:-1}
 STAGE=${STAGE:-1}
-INIT=${INIT:-}
 WARM_START=${WARM_START-data/models/igev_mvs.ckpt}
 case "$STAGE" in
   1) SEED=${SEED:-2026}; scenes=(--first-scene 0 --num-scenes 100); train_set=stereo_train ;;
@@ -42,7 +43,7 @@ esac
 start=()
 if [ -n "$INIT" ]; then
   [ -f "$INIT" ] || { echo "train_stereo_model: INIT file $INIT does not exist" >&2; exit 1; }
-  start=(--init-weights "$(realpath "$INIT")")
+  start=(--init-weights "$INIT")
 elif [ -n "$WARM_START" ]; then
   start=(--warm-start "$WARM_START")
 fi
