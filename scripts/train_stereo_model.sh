@@ -14,8 +14,8 @@
 # INIT=data/models/igev_stereo.ckpt and a new SEED.
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
-# STAGE (1 or 2: which training set, default 1), INIT (start from these weights, fresh optimiser;
-# replaces the warm start), SEED (training seed, default 2026 in stage 1 and 2028 in stage 2),
+# STAGE (1, 2 or 3: which training set, default 1), INIT (start from these weights, fresh optimiser;
+# replaces the warm start), SEED (training seed, default 2026, 2028, 2029 in stages 1, 2, 3),
 # THREADS (default 1: with
 # other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
 # full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
@@ -38,7 +38,10 @@ WARM_START=${WARM_START-data/models/igev_mvs.ckpt}
 case "$STAGE" in
   1) SEED=${SEED:-2026}; scenes=(--first-scene 0 --num-scenes 100); train_set=stereo_train ;;
   2) SEED=${SEED:-2028}; scenes=(--first-scene 100 --num-scenes 100 --slanted-planes 3); train_set=stereo_boards ;;
-  *) echo "train_stereo_model: STAGE must be 1 or 2, not '$STAGE'" >&2; exit 1 ;;
+  # Stage 3 grows the stage-2 set by scenes 200-299 (rendered into the same folder, so a stage-2 work
+  # folder is reused) and trains on all 200 board scenes.
+  3) SEED=${SEED:-2029}; scenes=(--first-scene 100 --num-scenes 200 --slanted-planes 3); train_set=stereo_boards ;;
+  *) echo "train_stereo_model: STAGE must be 1, 2 or 3, not '$STAGE'" >&2; exit 1 ;;
 esac
 start=()
 if [ -n "$INIT" ]; then
