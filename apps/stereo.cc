@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
       }
       LOG_INFO << "Using the default model " << options.matcher.weights;
       LOG_WARNING << "the default IGEV-Stereo model is trained briefly on CPU on synthetic data and is less accurate "
-                     "than OpenCV SGBM on real pairs (figures in data/README.md); pass --weights with the authors' "
+                     "than OpenCV SGBM on most real pairs (figures in data/README.md); pass --weights with the authors' "
                      "sceneflow.pth for the paper's accuracy";
     }
     const auto results = stereo::RunStereo(options);

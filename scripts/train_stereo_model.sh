@@ -5,13 +5,16 @@
 #
 #   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
 #
-# The shipped model is two such runs (model card):
+# The shipped model is three such runs (model card):
 #   STEPS=800 scripts/train_stereo_model.sh W1                      # stage 1: warm start from the MVS model
 #   STAGE=2 INIT=W1/run/checkpoints/step_0000800.ckpt STEPS=900 scripts/train_stereo_model.sh W2
-# (session 7's stage 2 started from the float16 export of that checkpoint, shipped before it).
+#   STAGE=3 INIT=W2/run/checkpoints/step_0000900.ckpt STEPS=900 scripts/train_stereo_model.sh W3
+# (stages 2 and 3 started from the float16 export of the checkpoint, shipped before them; W3 may be
+# W2 with its run/ folder moved away, so that the 100 stage-2 scenes are not rendered again).
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
-# INIT with a fresh optimiser and one-cycle. To go on from the shipped model, use STAGE=2 (or 1) with
-# INIT=data/models/igev_stereo.ckpt and a new SEED.
+# INIT with a fresh optimiser and one-cycle; stage 3 likewise on those and 100 more (200-299). To go
+# on from the shipped model, use STAGE=3 with INIT=data/models/igev_stereo.ckpt and a new SEED, or
+# better add a stage with new scenes (300 and up), which gained more than repeating old ones.
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
 # STAGE (1, 2 or 3: which training set, default 1), INIT (start from these weights, fresh optimiser;
