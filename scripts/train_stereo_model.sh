@@ -14,7 +14,7 @@
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stage 3 likewise on those and 100 more (200-299). To go
 # on from the shipped model, use STAGE=3 with INIT=data/models/igev_stereo.ckpt and a new SEED, or
-# better add a stage with new scenes (300 and up), which gained more than repeating old ones.
+# add a stage with new scenes (300 and up).
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
 # STAGE (1, 2 or 3: which training set, default 1), INIT (start from these weights, fresh optimiser;
