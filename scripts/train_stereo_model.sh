@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
 # Trains the default IGEV-Stereo model on CPU, resumably: renders the synthetic Scene Flow-layout
 # training and held-out sets once (skipped when present), then runs `igev_train stereo --resume auto`,
-# so every invocation continues from the last checkpoint in WORK/run (data/README.md, model card).
+# so every invocation continues from the last checkpoint in WORK/run_stageN (data/README.md, model card).
 #
 #   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
 #
 # The shipped model is three such runs (model card):
-#   STEPS=800 scripts/train_stereo_model.sh W1                      # stage 1: warm start from the MVS model
-#   STAGE=2 INIT=W1/run/checkpoints/step_0000800.ckpt STEPS=900 scripts/train_stereo_model.sh W2
-#   STAGE=3 INIT=W2/run/checkpoints/step_0000900.ckpt STEPS=900 scripts/train_stereo_model.sh W3
-# (stages 2 and 3 started from the float16 export of the checkpoint, shipped before them; W3 may be
-# W2 with its run/ folder moved away, so that the 100 stage-2 scenes are not rendered again).
+#   STEPS=800 scripts/train_stereo_model.sh W                       # stage 1: warm start from the MVS model
+#   STAGE=2 INIT=W/run_stage1/checkpoints/step_0000800.ckpt STEPS=900 scripts/train_stereo_model.sh W
+#   STAGE=3 INIT=W/run_stage2/checkpoints/step_0000900.ckpt STEPS=900 scripts/train_stereo_model.sh W
+# (stages 2 and 3 started from the float16 export of the checkpoint, shipped before them). Each stage
+# trains in its own WORK/run_stageN, so one WORK serves all stages and stage 3 reuses stage 2's scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stage 3 likewise on those and 100 more (200-299). To go
 # on from the shipped model, use STAGE=3 with INIT=data/models/igev_stereo.ckpt and a new SEED, or
@@ -78,7 +78,7 @@ fi
 "$BIN/igev_synth" --kind stereo --out "$WORK/stereo_val" --split TEST --num-scenes 4 --frames 4 --seed 12345 \
   --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
 
-"$BIN/igev_train" stereo --data "$WORK/$train_set" --val-data "$WORK/stereo_val" --out "$WORK/run" \
+"$BIN/igev_train" stereo --data "$WORK/$train_set" --val-data "$WORK/stereo_val" --out "$WORK/run_stage$STAGE" \
   --resume auto --batch 2 --crop 160x320 --iters 6 --val-iters 16 --steps "$STEPS" \
   --checkpoint-every 50 --keep-checkpoints 3 --val-every 250 --val-samples 8 --threads "$THREADS" \
   --seed "$SEED" --log-every 10 "${start[@]}" "$@"
