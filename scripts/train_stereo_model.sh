@@ -17,8 +17,8 @@
 # add a stage with new scenes (300 and up).
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
-# STAGE (1, 2 or 3: which training set, default 1), INIT (start from these weights, fresh optimiser;
-# replaces the warm start), SEED (training seed, default 2026, 2028, 2029 in stages 1, 2, 3),
+# STAGE (1 to 4: which training set, default 1), INIT (start from these weights, fresh optimiser;
+# replaces the warm start), SEED (training seed, default 2026, 2028, 2029, 2030 in stages 1 to 4),
 # THREADS (default 1: with
 # other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
 # full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
@@ -44,7 +44,9 @@ case "$STAGE" in
   # Stage 3 grows the stage-2 set by scenes 200-299 (rendered into the same folder, so a stage-2 work
   # folder is reused) and trains on all 200 board scenes.
   3) SEED=${SEED:-2029}; scenes=(--first-scene 100 --num-scenes 200 --slanted-planes 3); train_set=stereo_boards ;;
-  *) echo "train_stereo_model: STAGE must be 1, 2 or 3, not '$STAGE'" >&2; exit 1 ;;
+  # Stage 4 grows it again, by scenes 300-399, and trains on all 300 board scenes.
+  4) SEED=${SEED:-2030}; scenes=(--first-scene 100 --num-scenes 300 --slanted-planes 3); train_set=stereo_boards ;;
+  *) echo "train_stereo_model: STAGE must be 1, 2, 3 or 4, not '$STAGE'" >&2; exit 1 ;;
 esac
 start=()
 if [ -n "$INIT" ]; then
