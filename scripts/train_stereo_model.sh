@@ -5,16 +5,17 @@
 #
 #   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
 #
-# The shipped model is three such runs (model card):
+# The shipped model is four such runs (model card):
 #   STEPS=800 scripts/train_stereo_model.sh W                       # stage 1: warm start from the MVS model
 #   STAGE=2 INIT=W/run_stage1/checkpoints/step_0000800.ckpt STEPS=900 scripts/train_stereo_model.sh W
 #   STAGE=3 INIT=W/run_stage2/checkpoints/step_0000900.ckpt STEPS=900 scripts/train_stereo_model.sh W
-# (stages 2 and 3 started from the float16 export of the checkpoint, shipped before them). Each stage
-# trains in its own WORK/run_stageN, so one WORK serves all stages and stage 3 reuses stage 2's scenes.
+#   STAGE=4 INIT=W/run_stage3/checkpoints/step_0000900.ckpt STEPS=1000 scripts/train_stereo_model.sh W
+# (stages 2 to 4 started from the float16 export of the checkpoint, shipped before them). Each stage
+# trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
-# INIT with a fresh optimiser and one-cycle; stage 3 likewise on those and 100 more (200-299). To go
-# on from the shipped model, use STAGE=3 with INIT=data/models/igev_stereo.ckpt and a new SEED, or
-# add a stage with new scenes (300 and up).
+# INIT with a fresh optimiser and one-cycle; stages 3 and 4 likewise, each on those and 100 more
+# (200-299, then 300-399). To go on from the shipped model, use STAGE=4 with
+# INIT=data/models/igev_stereo.ckpt and a new SEED, or add a stage with new scenes (400 and up).
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
 # STAGE (1 to 4: which training set, default 1), INIT (start from these weights, fresh optimiser;
