@@ -41,12 +41,11 @@ STAGE=${STAGE:-1}
 WARM_START=${WARM_START-data/models/igev_mvs.ckpt}
 case "$STAGE" in
   1) SEED=${SEED:-2026}; scenes=(--first-scene 0 --num-scenes 100); train_set=stereo_train ;;
-  2) SEED=${SEED:-2028}; scenes=(--first-scene 100 --num-scenes 100 --slanted-planes 3); train_set=stereo_boards ;;
-  # Stage 3 grows the stage-2 set by scenes 200-299 (rendered into the same folder, so a stage-2 work
-  # folder is reused) and trains on all 200 board scenes.
-  3) SEED=${SEED:-2029}; scenes=(--first-scene 100 --num-scenes 200 --slanted-planes 3); train_set=stereo_boards ;;
-  # Stage 4 grows it again, by scenes 300-399, and trains on all 300 board scenes.
-  4) SEED=${SEED:-2030}; scenes=(--first-scene 100 --num-scenes 300 --slanted-planes 3); train_set=stereo_boards ;;
+  # The board stages: stage 2 renders scenes 100-199 and each later stage grows that set by the next
+  # 100 (rendered into the same folder, so one WORK is reused), training on all of them: stage N on
+  # scenes 100 to 100 * N - 1, default seed 2026 + N.
+  2|3|4) SEED=${SEED:-$((2026 + STAGE))}
+         scenes=(--first-scene 100 --num-scenes $((100 * (STAGE - 1))) --slanted-planes 3); train_set=stereo_boards ;;
   *) echo "train_stereo_model: STAGE must be 1, 2, 3 or 4, not '$STAGE'" >&2; exit 1 ;;
 esac
 start=()
