@@ -47,7 +47,7 @@ case "$STAGE" in
   # 100 (rendered into the same folder, so one WORK is reused), training on all of them: stage N on
   # scenes 100 to 100 * N - 1, default seed 2026 + N.
   2|3|4|5) SEED=${SEED:-$((2026 + STAGE))}
-         scenes=(--first-scene 100 --num-scenes $((100 * (STAGE - 1))) --slanted-planes 3); train_set=stereo_boards ;;
+           scenes=(--first-scene 100 --num-scenes $((100 * (STAGE - 1))) --slanted-planes 3); train_set=stereo_boards ;;
   *) echo "train_stereo_model: STAGE must be 1 to 5, not '$STAGE'" >&2; exit 1 ;;
 esac
 start=()
