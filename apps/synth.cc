@@ -7,6 +7,7 @@
 //   ... --texture-dir /usr/share/backgrounds                   # mix photographs into the texture bank
 // A finished scene is skipped on a rerun (so an interrupted run resumes) unless --overwrite is given.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
 
@@ -19,7 +20,7 @@ int main(int argc, char** argv) {
   std::string kind = "demo";
   std::string output_dir;
   int num_scenes = 10, first_scene = 0, views = 0, frames = 5, width = 0, height = 0, lights = 7;
-  int supersample = 0, slanted_planes = 0;
+  int supersample = 0, slanted_planes = 0, min_walls = 0;
   uint64_t seed = 0;
   bool seed_given = false;
   std::string texture_dir, split = "TRAIN";
@@ -44,6 +45,10 @@ int main(int argc, char** argv) {
                                                "procedural texture bank");
   app.add_option("--photo-probability", photo_probability, "share of photo textures when --texture-dir is given")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--min-walls", min_walls,
+                 "mvs: at least this many backdrop walls (0-4, default 0) around each scan's floor, "
+                 "so that views see a background instead of the black sky")
+      ->check(CLI::Range(0, 4));
   app.add_option("--lights", lights, "mvs: lighting conditions per view (DTU: 7, files rect_*_{0..6}_r5000.png)");
   app.add_option("--intrinsics-scale", intrinsics_scale,
                  "mvs: K rows 0-1 in the cam files = K of the image x this (0.25 = the authors' DTU training cams, "
@@ -88,6 +93,8 @@ int main(int argc, char** argv) {
       if (height > 0) options.height = height;
       options.seed = seed;
       options.num_lights = lights;
+      options.scene.min_walls = min_walls;
+      options.scene.max_walls = std::max(options.scene.max_walls, min_walls);
       options.intrinsics_scale = intrinsics_scale;
       if (plain_depth) {
         options.authors_depth_layout = false;

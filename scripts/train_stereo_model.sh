@@ -59,22 +59,11 @@ elif [ -n "$WARM_START" ]; then
 fi
 mkdir -p "$WORK"
 
-# The texture bank: photographs from the Debian packages scripts/install_deps.sh installs (licences
-# in data/README.md), linked into one folder. Never ../shared/data.
+# The texture bank (scripts/lib/texture_bank.sh).
+# shellcheck source=scripts/lib/texture_bank.sh
+. scripts/lib/texture_bank.sh
 TEX=$WORK/textures
-if [ ! -d "$TEX" ]; then
-  mkdir -p "$TEX.tmp"
-  n=0
-  for dir in /usr/share/mypaint/backgrounds /usr/share/backgrounds/mate/nature /usr/share/games/colobot/textures; do
-    [ -d "$dir" ] || { echo "train_stereo_model: missing $dir (run scripts/install_deps.sh)" >&2; exit 1; }
-    while IFS= read -r -d '' f; do
-      case "$f" in */interface/*) continue ;; esac
-      n=$((n + 1))
-      ln -s "$f" "$TEX.tmp/$(printf %04d $n)_$(basename "$f")"
-    done < <(find "$dir" -type f \( -iname '*.png' -o -iname '*.jpg' -o -iname '*.jpeg' \) -print0 | sort -z)
-  done
-  mv "$TEX.tmp" "$TEX"
-fi
+make_texture_bank "$TEX"
 
 # igev_synth skips scenes that are already finished, so an interrupted render also resumes.
 "$BIN/igev_synth" --kind stereo --out "$WORK/$train_set" "${scenes[@]}" --frames 5 --seed 2026 \

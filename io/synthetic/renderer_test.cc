@@ -1,4 +1,5 @@
-// Depth exactness of the ray-casting renderer against analytic surfaces, and its speed.
+// Depth exactness of the ray-casting renderer against analytic surfaces, its speed, and the table-top
+// scenes' backdrop walls.
 #include "io/synthetic/renderer.h"
 
 #include <cmath>
@@ -121,6 +122,37 @@ TEST(Renderer, SupersampledTraceKeepsExactCentreDepth) {
   EXPECT_EQ(radiance.size(), cv::Size(160, 120));
   // Object ids agree with depth validity.
   EXPECT_EQ(cv::countNonZero(g.object_ids >= 0), cv::countNonZero(g.depth > 0));
+}
+
+// min_walls: the scan's floor gets that many backdrop walls, one per side, at the floor's edge.
+TEST(TabletopScene, MinWallsPutAWallOnEverySide) {
+  TextureBankOptions texture_options;
+  texture_options.size = 64;
+  TextureBank bank(texture_options);
+  TabletopSceneOptions options;
+  options.min_objects = options.max_objects = 5;
+  options.min_walls = options.max_walls = 4;
+  for (uint64_t seed = 0; seed < 4; ++seed) {
+    Rng rng(seed);
+    const Scene scene = GenerateTabletopScene(options, bank, rng);
+    ASSERT_EQ(scene.objects.size(), 1u + 4u + 5u) << "floor, 4 walls, 5 objects";
+    Eigen::Vector3f sum_of_normals = Eigen::Vector3f::Zero();
+    for (int w = 1; w <= 4; ++w) {
+      const SceneObject& wall = scene.objects[w];
+      EXPECT_EQ(wall.shape, ShapeKind::kPlane);
+      EXPECT_NEAR(wall.position.head<2>().norm(), 0.5f * options.floor_size, 1e-4f);
+      // Its normal is horizontal and faces the centre of the floor.
+      const Eigen::Vector3f normal = wall.world_from_object * Eigen::Vector3f::UnitZ();
+      EXPECT_NEAR(normal.z(), 0.0f, 1e-5f);
+      const Eigen::Vector3f inward = Eigen::Vector3f(-wall.position.x(), -wall.position.y(), 0).normalized();
+      EXPECT_NEAR(normal.dot(inward), 1.0f, 1e-4f);
+      sum_of_normals += normal;
+    }
+    EXPECT_LT(sum_of_normals.norm(), 1e-4f) << "the four walls face each other in pairs";
+  }
+  options.min_walls = 3;
+  options.max_walls = 2;
+  EXPECT_FALSE(options.Check());
 }
 
 TEST(Renderer, RendersVgaViewFast) {

@@ -162,7 +162,7 @@ SceneObject RandomObject(ShapeKind shape, float min_size, float max_size, Textur
 bool TabletopSceneOptions::Check() const {
   return min_objects >= 0 && min_objects <= max_objects && cluster_radius > 0 && min_object_size > 0 &&
          min_object_size <= max_object_size && floating_probability >= 0 && floating_probability <= 1 &&
-         floor_size > 2 * cluster_radius && max_walls >= 0 && max_walls <= 4 && scale > 0;
+         floor_size > 2 * cluster_radius && min_walls >= 0 && min_walls <= max_walls && max_walls <= 4 && scale > 0;
 }
 
 Scene GenerateTabletopScene(const TabletopSceneOptions& options, TextureBank& bank, Rng& rng) {
@@ -171,7 +171,7 @@ Scene GenerateTabletopScene(const TabletopSceneOptions& options, TextureBank& ba
   const float half = 0.5f * options.floor_size;
   scene.objects.push_back(MakePlaneObject(options.floor_size, options.floor_size, Eigen::Matrix3f::Identity(),
                                           Eigen::Vector3f::Zero(), bank, rng));
-  const int walls = rng.UniformInt(0, options.max_walls);
+  const int walls = rng.UniformInt(options.min_walls, options.max_walls);
   const double first_azimuth = rng.Uniform(0, 2 * M_PI);
   for (int w = 0; w < walls; ++w) {
     const double azimuth = first_azimuth + w * M_PI / 2;

@@ -86,7 +86,10 @@ struct TabletopSceneOptions {
   float max_object_size = 0.6f;
   double floating_probability = 0.25;    // share of objects hovering above the floor
   float floor_size = 5.0f;               // side of the square floor
-  int max_walls = 2;                     // 0..max_walls backdrop walls at the floor's edge
+  // min_walls..max_walls backdrop walls at the floor's edge (min_walls > 0: real photos have a
+  // background everywhere, which scans open to the black sky never teach; 0 keeps older sets unchanged).
+  int min_walls = 0;
+  int max_walls = 2;
   float scale = 1.0f;                    // multiplies every length
 
   bool Check() const;
