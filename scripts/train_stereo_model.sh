@@ -28,7 +28,8 @@
 # since with autogroups nice only orders processes of one session), BIN (default
 # build/bin), WARM_START (default data/models/igev_mvs.ckpt: the shipped MVS model's feature network,
 # hourglass and GRU start the fresh run, which then reached the from-scratch run's step-400 validation
-# at step 200; "" = from scratch; ignored once the run has a checkpoint, and when INIT is given).
+# at step 200; "" = from scratch; ignored once the run has a checkpoint, and when INIT is given). The
+# shipped model's stage 1 started from the MVS model of that time, `git show e0e3cb5:data/models/igev_mvs.ckpt`.
 # Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_stereo.ckpt --fp16`.
 set -euo pipefail
 WORK=$(realpath -m "${1:?usage: scripts/train_stereo_model.sh WORK [igev_train args]}")
