@@ -7,19 +7,20 @@
 #
 # The shipped model is two runs (model card):
 #   STAGE=1 scripts/train_mvs_model.sh W     # 2,000 steps from scratch, 3 views
-#   STAGE=2 INIT=W/run_stage1/checkpoints/step_0002000.ckpt scripts/train_mvs_model.sh W
-# (stage 2 started from the float16 export of stage 1's last checkpoint, shipped before it).
+#   STAGE=2 scripts/train_mvs_model.sh W     # 1,200 steps from stage 1, 5 views
+# Stage 2 started from the float16 export of stage 1's last checkpoint, shipped before it (commit
+# e0e3cb5); without INIT, STAGE=2 takes that file from the git history into WORK.
 # Stage 1 ran before this script existed and its render seed was not recorded: STAGE=1 renders
 # 60 scans of seed 0 with the settings it had (320x256, 16 views, 3 lights, 0-2 backdrop walls), so
 # it reproduces the recipe, not the bytes. Stage 2 trains on 100 new scans (seed 2027) that have
 # 3 or 4 backdrop walls (--min-walls 3), so most views see a background behind the objects, as real
 # photos do, with 5 views (the authors' and the pipeline's setting) instead of 3.
-# Both validate on 4 held-out scans with walls (seed 12346) and are evaluated on those and on 4 open
-# ones (seed 12345), never trained on.
+# The runs validate on 4 held-out scans with walls (seed 12346); the model card also evaluates on 4
+# open ones (seed 12345). Neither is trained on.
 #
-# Environment: STAGE (1 or 2, default 2), STEPS (one-cycle length minus 100; default 2000 in stage 1,
-# 1200 in stage 2), INIT (start from these weights with a fresh optimiser; default in stage 2: the
-# shipped data/models/igev_mvs.ckpt; ignored once the run has a checkpoint), SEED (training seed,
+# Environment: STAGE (1 or 2, default 2), STEPS (total steps, the one-cycle spans STEPS + 100; default
+# 2000 in stage 1, 1200 in stage 2), INIT (start from these weights with a fresh optimiser; default
+# in stage 2: stage 1's shipped file, see above; ignored once the run has a checkpoint), SEED (training seed,
 # default 666 and 2027), THREADS (default 1; see train_stereo_model.sh on threads and nice), BIN
 # (default build/bin).
 # Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_mvs.ckpt --fp16`.
@@ -35,16 +36,24 @@ STAGE=${STAGE:-2}
 case "$STAGE" in
   1) STEPS=${STEPS:-2000}; SEED=${SEED:-666}; views=3
      scans=(--num-scenes 60 --seed 0); train_set=mvs_open ;;
-  2) STEPS=${STEPS:-1200}; SEED=${SEED:-2027}; views=5; INIT=${INIT:-$PWD/data/models/igev_mvs.ckpt}
+  2) STEPS=${STEPS:-1200}; SEED=${SEED:-2027}; views=5
      scans=(--num-scenes 100 --seed 2027 --min-walls 3); train_set=mvs_walls ;;
   *) echo "train_mvs_model: STAGE must be 1 or 2, not '$STAGE'" >&2; exit 1 ;;
 esac
+mkdir -p "$WORK"
+if [ "$STAGE" = 2 ] && [ -z "$INIT" ]; then
+  INIT=$WORK/mvs_stage1_shipped.ckpt
+  if [ ! -f "$INIT" ]; then
+    git show e0e3cb5:data/models/igev_mvs.ckpt > "$INIT.tmp" ||
+      { echo "train_mvs_model: cannot take stage 1's model from git (commit e0e3cb5); pass INIT" >&2; exit 1; }
+    mv "$INIT.tmp" "$INIT"
+  fi
+fi
 start=()
 if [ -n "$INIT" ]; then
   [ -f "$INIT" ] || { echo "train_mvs_model: INIT file $INIT does not exist" >&2; exit 1; }
   start=(--init-weights "$INIT")
 fi
-mkdir -p "$WORK"
 
 # The texture bank (scripts/lib/texture_bank.sh).
 # shellcheck source=scripts/lib/texture_bank.sh
