@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iomanip>
 #include <sstream>
+#include <string>
 
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
@@ -124,10 +125,13 @@ void DrawPanel(cv::Mat& img, const cv::Rect& box, const std::string& title,
     cv::line(img, {box.x, y}, {box.x + box.width, y}, cv::Scalar(225, 225, 225), 1);
     cv::putText(img, Num(log_y ? std::pow(10.0, v) : v), {4, y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1,
                 cv::LINE_AA);
+    // Steps as whole numbers ("1200", not %g's "1.2e+03"), centred on the tick; the last one ends at
+    // the panel's edge so that it is not cut off.
     const double xv = x0 + (x1 - x0) * k / 4.0;
-    const int x = static_cast<int>(p.X(xv));
-    cv::putText(img, Num(std::round(xv)), {x - 12, box.y + box.height + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0},
-                1, cv::LINE_AA);
+    const std::string label = std::to_string(std::llround(xv));
+    const int width = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, nullptr).width;
+    const int x = k == 4 ? box.x + box.width - width : static_cast<int>(p.X(xv)) - width / 2;
+    cv::putText(img, label, {x, box.y + box.height + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {0, 0, 0}, 1, cv::LINE_AA);
   }
   for (const auto& [pts, col] : series) {
     std::vector<cv::Point> poly;
