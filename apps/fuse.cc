@@ -5,7 +5,8 @@
 //       the authors' DTU test layout (pair.txt, cams/ or cams_1/, images/) with %08d.pfm depth maps;
 //       the default (dynamic) filter is evaluate_mvs.py's filter_depth, reproduced exactly.
 //   igev_fuse --workspace WS [--depth-outputs OUT]
-//       an igev_mvs workspace (COLMAP images/ + sparse/, depth_maps/, cams/); same as `igev_mvs fuse`.
+//       an igev_mvs workspace (COLMAP images/ + sparse/, depth_maps/, cams/); same as `igev_mvs fuse`,
+//       including its real-scene limits on the dynamic filter (fusion::RealSceneFusionDefaults).
 //   --mode fixed --geo-mask-thres 4 ...     MVSNet/IterMVS fixed thresholds instead.
 //   --mesh                                  also writes <out>/meshed-poisson.ply and .obj.
 // Writes <out>/fused.ply (or --ply), <out>/mask/<view>_geo.png and _final.png, and
@@ -31,13 +32,16 @@ int main(int argc, char** argv) {
   fusion::DtuLayoutOptions dtu;
   std::string workspace, depth_outputs, output_dir, ply_path, mode = "dynamic", search = "one-pass";
   double log_scale = std::numeric_limits<double>::quiet_NaN();
+  // NaN unless given: SetDynamicLimits then picks the real-scene limits for --workspace, the authors' for --scan.
+  double min_log_scale = std::numeric_limits<double>::quiet_NaN();
+  double min_confidence = std::numeric_limits<double>::quiet_NaN();
   double cache_mib = static_cast<double>(options.max_cache_bytes >> 20);
   bool strict = false, no_normals = false, mesh = false;
 
   CLI::App app{"Fuse depth maps into a point cloud (IGEV-MVS dynamic consistency filter or fixed thresholds)"};
   auto* scan_opt = app.add_option("--scan", dtu.scan_dir, "DTU-layout scan folder: pair.txt, cams/ or cams_1/, images/");
   app.add_option("--depth-dir", dtu.depth_dir, "depth maps of the scan (%08d.pfm; default <scan>/depth_est)");
-  app.add_option("--confidence-dir", dtu.confidence_dir, "confidence maps (%08d.pfm), used by --mode fixed");
+  app.add_option("--confidence-dir", dtu.confidence_dir, "confidence maps (%08d.pfm), used by --mode fixed and --min-confidence");
   app.add_option("--depth-pattern", dtu.depth_pattern, "file name pattern of depth/confidence maps");
   auto* ws_opt = app.add_option("--workspace", workspace, "igev_mvs workspace (COLMAP images/ + sparse/)")
                      ->excludes(scan_opt);
@@ -52,6 +56,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"one-pass", "recompute"}));
   app.add_option("--log-scale", log_scale, "dynamic: use this t = log10 threshold scale, no search");
   app.add_option("--target-ratio", options.dynamic_target_ratio, "dynamic: mean kept-pixel ratio of the search");
+  app.add_option("--min-log-scale", min_log_scale,
+                 "dynamic: lowest t of the search (default -0.5 for --workspace, the authors' -2 for --scan)");
+  app.add_option("--min-confidence", min_confidence,
+                 "dynamic: also drop pixels of confidence <= this (default 0.9 for --workspace, 0 = off for --scan)")
+      ->check(CLI::Range(0.0, 0.999));
   app.add_option("--rounds", options.dynamic_rounds, "dynamic: binary-search rounds")->check(CLI::Range(1, 16));
   app.add_option("--geo-pixel-thres", options.geo_pixel_thres, "fixed: max reprojection error (px)");
   app.add_option("--geo-depth-thres", options.geo_depth_thres, "fixed: max relative depth error");
@@ -77,6 +86,7 @@ int main(int argc, char** argv) {
     options.skip_bad_views = !strict;
     options.estimate_normals = !no_normals;
     options.max_cache_bytes = static_cast<int64_t>(cache_mib * (1 << 20));
+    fusion::SetDynamicLimits(&options, /*real_scene=*/!workspace.empty(), min_log_scale, min_confidence);
     THROW_CHECK(options.Check());
 
     fusion::FusionInput input;
@@ -91,7 +101,7 @@ int main(int argc, char** argv) {
       const mvs::MvsScene scene = mvs::LoadColmapScene(workspace, scene_options);
       if (depth_outputs.empty()) depth_outputs = workspace;
       if (output_dir.empty()) output_dir = depth_outputs;
-      input = mvs::BuildFusionInputFromOutputs(scene, depth_outputs, options.mode == fusion::FusionMode::kFixed);
+      input = mvs::BuildFusionInputFromOutputs(scene, depth_outputs, options.UsesConfidence());
       if (input.views.empty()) THROW_DATA_ERROR(depth_outputs) << "no depth maps to fuse (run `igev_mvs depth` first)";
 #else
       throw Error("this build has no igev_mvs workspace support (igev_mvs_scene missing); use --scan");

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 
 #include "apps/app_util.h"
 #include "fusion/fusion.h"
@@ -63,9 +64,24 @@ void AddDepthOptions(CLI::App* cmd, mvs::DepthEstimatorOptions& depth) {
       ->check(CLI::NonNegativeNumber);
 }
 
-void AddFusionOptions(CLI::App* cmd, std::string& mode, fusion::FusionOptions& fusion) {
-  cmd->add_option("--fusion", mode, "dynamic (the authors' filter_depth) | fixed")
+// Fusion flags; the dynamic limits stay NaN unless given (then SetDynamicLimits picks the defaults
+// of the input: real-scene limits for a COLMAP workspace, the authors' filter for the DTU layout).
+struct FusionFlags {
+  std::string mode = "dynamic";
+  double min_log_scale = std::numeric_limits<double>::quiet_NaN();
+  double min_confidence = std::numeric_limits<double>::quiet_NaN();
+};
+
+void AddFusionOptions(CLI::App* cmd, FusionFlags& flags, fusion::FusionOptions& fusion) {
+  cmd->add_option("--fusion", flags.mode, "dynamic (the authors' filter_depth search) | fixed")
       ->check(CLI::IsMember({"dynamic", "fixed"}));
+  cmd->add_option("--min-log-scale", flags.min_log_scale,
+                  "dynamic: lowest t of the threshold search, i.e. loosen at most 10^-t times the authors' base "
+                  "tolerances (default -0.5 for a COLMAP workspace, the authors' -2 for --dtu)");
+  cmd->add_option("--min-confidence", flags.min_confidence,
+                  "dynamic: also drop pixels of confidence <= this (default 0.9 for a COLMAP workspace, "
+                  "0 = off for --dtu, as the authors')")
+      ->check(CLI::Range(0.0, 0.999));
   cmd->add_option("--geo-pixel-thres", fusion.geo_pixel_thres, "fixed mode: max reprojection error (px)");
   cmd->add_option("--geo-depth-thres", fusion.geo_depth_thres, "fixed mode: max relative depth error");
   cmd->add_option("--geo-mask-thres", fusion.geo_mask_thres, "fixed mode: min consistent source views");
@@ -99,11 +115,11 @@ int ReportDepthResults(const std::vector<mvs::ViewDepthResult>& results) {
   return failed;
 }
 
-fusion::FusionSummary Fuse(const mvs::MvsScene& scene, const std::string& out, const std::string& mode,
-                           fusion::FusionOptions fusion_options) {
-  fusion_options.mode = fusion::ParseFusionMode(mode);
-  const fusion::FusionInput input =
-      mvs::BuildFusionInputFromOutputs(scene, out, fusion_options.mode == fusion::FusionMode::kFixed);
+fusion::FusionSummary Fuse(const mvs::MvsScene& scene, const std::string& out, const FusionFlags& flags,
+                           bool real_scene, fusion::FusionOptions fusion_options) {
+  fusion_options.mode = fusion::ParseFusionMode(flags.mode);
+  fusion::SetDynamicLimits(&fusion_options, real_scene, flags.min_log_scale, flags.min_confidence);
+  const fusion::FusionInput input = mvs::BuildFusionInputFromOutputs(scene, out, fusion_options.UsesConfidence());
   if (input.views.empty()) throw Error("no depth maps in " + out + " to fuse (run `igev_mvs depth` first)");
   const fusion::FusionSummary summary = fusion::RunFusion(input, fusion_options, out);
   LOG_INFO << "fused cloud: " << summary.num_points << " points -> " << JoinPath(out, "fused.ply");
@@ -121,7 +137,7 @@ int main(int argc, char** argv) {
   fusion::FusionOptions fusion_options;
   fusion::MeshingOptions mesh_options;
   mvs::ColmapOptions colmap_options;
-  std::string fusion_mode = "dynamic";
+  FusionFlags fusion_flags;
   std::string images_dir;
   bool no_mesh = false;
 
@@ -137,7 +153,7 @@ int main(int argc, char** argv) {
   fuse->add_option("--dtu", in.dtu, "DTU-layout scan")->excludes(ws_opt2);
   fuse->add_option("--out", in.out, "Folder of the depth outputs (default as for `depth`)");
   AddSceneOptions(fuse, scene_options);
-  AddFusionOptions(fuse, fusion_mode, fusion_options);
+  AddFusionOptions(fuse, fusion_flags, fusion_options);
 
   CLI::App* run = app.add_subcommand("run", "Whole job: images -> COLMAP -> depth -> fusion -> mesh");
   run->add_option("--images", images_dir, "Folder of input images (not <workspace>/images)")->required();
@@ -151,7 +167,7 @@ int main(int argc, char** argv) {
   run->add_option("--mesh-trim", mesh_options.density_quantile, "Poisson density trimming quantile");
   AddSceneOptions(run, scene_options);
   AddDepthOptions(run, depth_options);
-  AddFusionOptions(run, fusion_mode, fusion_options);
+  AddFusionOptions(run, fusion_flags, fusion_options);
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -168,7 +184,7 @@ int main(int argc, char** argv) {
     }
     if (fuse->parsed()) {
       const mvs::MvsScene scene = LoadScene(in, scene_options);
-      Fuse(scene, OutDir(in), fusion_mode, fusion_options);
+      Fuse(scene, OutDir(in), fusion_flags, in.dtu.empty(), fusion_options);
       return EXIT_SUCCESS;
     }
     if (run->parsed()) {
@@ -180,7 +196,7 @@ int main(int argc, char** argv) {
       const mvs::MvsScene scene = mvs::LoadColmapScene(in.workspace, scene_options);
       ReportDepthResults(mvs::RunDepthEstimation(scene, in.workspace, depth_options));
       LogHeading("3/4 Fusion");
-      Fuse(scene, in.workspace, fusion_mode, fusion_options);
+      Fuse(scene, in.workspace, fusion_flags, /*real_scene=*/true, fusion_options);
       const std::string fused = JoinPath(in.workspace, "fused.ply");
       if (!no_mesh) {
         LogHeading("4/4 Poisson mesh");

@@ -26,30 +26,6 @@ std::string Format(const char* pattern, int value) {
   return buffer;
 }
 
-std::vector<Eigen::Vector3d> ToDouble(const std::vector<Eigen::Vector3f>& points) {
-  std::vector<Eigen::Vector3d> out(points.size());
-  for (size_t i = 0; i < points.size(); ++i) out[i] = points[i].cast<double>();
-  return out;
-}
-
-// numpy's mean sums pairwise; a long double accumulator agrees to ~1e-16 relative.
-double Mean(const std::vector<double>& values) {
-  long double sum = 0;
-  for (double v : values) sum += v;
-  return static_cast<double>(sum / static_cast<long double>(values.size()));
-}
-
-// np.median: the middle value, or the mean of the two middle values.
-double Median(std::vector<double> values) {
-  const size_t n = values.size();
-  const size_t mid = n / 2;
-  std::nth_element(values.begin(), values.begin() + mid, values.end());
-  const double upper = values[mid];
-  if (n % 2 == 1) return upper;
-  const double lower = *std::max_element(values.begin(), values.begin() + mid);
-  return (lower + upper) / 2;
-}
-
 // Fisher-Yates with a seeded 64-bit Mersenne Twister (deterministic across platforms, unlike
 // std::shuffle, whose use of the engine is implementation-defined).
 void ShuffleWithSeed(std::vector<Eigen::Vector3d>* points, uint64_t seed) {
@@ -128,13 +104,13 @@ DtuGroundTruth ReadDtuGroundTruth(const std::string& gt_dir, int scan, bool allo
   } else {
     gt.plane = ReadDtuPlane(plane_path);
   }
-  gt.stl_points = ToDouble(io::ReadPointCloudPly(DtuStlPath(gt_dir, scan)).points);
+  gt.stl_points = ToDoublePoints(io::ReadPointCloudPly(DtuStlPath(gt_dir, scan)).points);
   return gt;
 }
 
 std::vector<Eigen::Vector3d> SampleMeshDtu(const io::TriangleMesh& mesh, double density) {
   THROW_CHECK(std::isfinite(density) && density > 0) << density;
-  std::vector<Eigen::Vector3d> points = ToDouble(mesh.vertices);
+  std::vector<Eigen::Vector3d> points = ToDoublePoints(mesh.vertices);
   const int64_t num_vertices = static_cast<int64_t>(mesh.vertices.size());
   for (const Eigen::Vector3i& t : mesh.triangles) {
     THROW_CHECK(t.minCoeff() >= 0 && t.maxCoeff() < num_vertices) << "triangle index out of range";
@@ -172,7 +148,7 @@ std::vector<Eigen::Vector3d> SampleMeshDtu(const io::TriangleMesh& mesh, double 
 }
 
 std::vector<Eigen::Vector3d> ReadDtuPrediction(const std::string& path, const DtuEvalOptions& options) {
-  if (options.mode == DtuEvalMode::kPcd) return ToDouble(io::ReadPointCloudPly(path).points);
+  if (options.mode == DtuEvalMode::kPcd) return ToDoublePoints(io::ReadPointCloudPly(path).points);
   const io::TriangleMesh mesh = io::ReadTriangleMeshPly(path);
   if (mesh.triangles.empty()) {
     THROW_DATA_ERROR(path) << "mesh mode needs triangles, the file has only vertices (use mode pcd)";
@@ -318,11 +294,11 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
     THROW_DATA_ERROR(source) << scan_name << ": every " << (acc.empty() ? "prediction -> STL" : "STL -> prediction")
                              << " distance is >= max_dist " << options.max_dist << ", the score is undefined";
   }
-  m.accuracy = Mean(acc);
-  m.completeness = Mean(comp);
+  m.accuracy = NumpyMean(acc);
+  m.completeness = NumpyMean(comp);
   m.overall = (m.accuracy + m.completeness) / 2;
-  m.accuracy_median = Median(acc);
-  m.completeness_median = Median(comp);
+  m.accuracy_median = NumpyMedian(acc);
+  m.completeness_median = NumpyMedian(comp);
 
   if (details != nullptr) {
     details->down_dist.assign(down.size(), -1.0);

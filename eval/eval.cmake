@@ -22,6 +22,6 @@ if(TARGET eval_dtu_eval_test)
   target_include_directories(eval_dtu_eval_test PRIVATE ${MATIO_INCLUDE_DIR})  # writes .mat files raw
 endif()
 
-foreach(fragment stereo_metrics)
+foreach(fragment stereo_metrics cloud_eval)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${fragment}.cmake OPTIONAL)
 endforeach()

@@ -366,4 +366,26 @@ std::vector<double> NearestNeighborIndex::Distances(const std::vector<Eigen::Vec
   return distances;
 }
 
+std::vector<Eigen::Vector3d> ToDoublePoints(const std::vector<Eigen::Vector3f>& points) {
+  std::vector<Eigen::Vector3d> out(points.size());
+  for (size_t i = 0; i < points.size(); ++i) out[i] = points[i].cast<double>();
+  return out;
+}
+
+double NumpyMean(const std::vector<double>& values) {
+  long double sum = 0;
+  for (double v : values) sum += v;
+  return static_cast<double>(sum / static_cast<long double>(values.size()));
+}
+
+double NumpyMedian(std::vector<double> values) {
+  const size_t n = values.size();
+  const size_t mid = n / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  const double upper = values[mid];
+  if (n % 2 == 1) return upper;
+  const double lower = *std::max_element(values.begin(), values.begin() + mid);
+  return (lower + upper) / 2;
+}
+
 }  // namespace igev::eval

@@ -47,4 +47,11 @@ class NearestNeighborIndex {
   std::unique_ptr<Impl> impl_;
 };
 
+// Small helpers of the evaluations (non-empty inputs):
+std::vector<Eigen::Vector3d> ToDoublePoints(const std::vector<Eigen::Vector3f>& points);
+// numpy's mean sums pairwise; a long double accumulator agrees to ~1e-16 relative.
+double NumpyMean(const std::vector<double>& values);
+// np.median: the middle value, or the mean of the two middle values.
+double NumpyMedian(std::vector<double> values);
+
 }  // namespace igev::eval

@@ -37,6 +37,7 @@ bool FusionOptions::Check() const {
   THROW_CHECK(dynamic_rounds >= 1 && dynamic_rounds <= 16) << dynamic_rounds;
   THROW_CHECK_LT(dynamic_log_scale_min, dynamic_log_scale_max);
   THROW_CHECK(!dynamic_log_scale || std::isfinite(*dynamic_log_scale));
+  THROW_CHECK(dynamic_min_confidence >= 0 && dynamic_min_confidence < 1) << dynamic_min_confidence;
   THROW_CHECK_GT(geo_pixel_thres, 0);
   THROW_CHECK_GT(geo_depth_thres, 0);
   THROW_CHECK_GE(geo_mask_thres, 1);
@@ -49,9 +50,20 @@ bool FusionOptions::Check() const {
   return true;
 }
 
+void SetDynamicLimits(FusionOptions* options, bool real_scene, double min_log_scale, double min_confidence) {
+  const FusionOptions authors;
+  options->dynamic_log_scale_min = !std::isnan(min_log_scale) ? min_log_scale
+                                   : real_scene             ? RealSceneFusionDefaults::kMinLogScale
+                                                            : authors.dynamic_log_scale_min;
+  options->dynamic_min_confidence = !std::isnan(min_confidence) ? min_confidence
+                                    : real_scene              ? RealSceneFusionDefaults::kMinConfidence
+                                                              : authors.dynamic_min_confidence;
+}
+
 void FusionOptions::Print() const {
   LOG_INFO << "Fusion options: mode " << FusionModeName(mode);
   if (mode == FusionMode::kDynamic) {
+    if (dynamic_min_confidence > 0) LOG_INFO << "  dynamic: then confidence > " << dynamic_min_confidence;
     if (dynamic_log_scale) {
       LOG_INFO << "  dynamic: given log10 scale t " << *dynamic_log_scale;
     } else {
@@ -158,7 +170,8 @@ enum class PassKind {
 
 struct ViewPassResult {
   std::vector<int64_t> histogram;
-  int64_t kept = 0;
+  int64_t kept = 0;      // pixels kept (fused)
+  int64_t geo_kept = 0;  // pixels passing the geometric test (what the dynamic search counts)
   cv::Mat mask;      // CV_8UC1 0/1 final mask = fused pixels (kOutput)
   cv::Mat geo_mask;  // CV_8UC1 0/1 geometric test alone (differs from mask only with confidence)
   cv::Mat depth;  // CV_64FC1 fused depth where mask (kOutput)
@@ -315,9 +328,11 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
   }
   const int width = ref_depth.cols, height = ref_depth.rows;
   const bool dynamic = options_.mode == FusionMode::kDynamic;
-  const bool has_conf = !ref_maps->confidence.empty();
+  // The dynamic search counts geometric passes alone; its optional confidence test is applied to the output.
+  const bool has_conf = !ref_maps->confidence.empty() &&
+                        (!dynamic || (options_.dynamic_min_confidence > 0 && kind == PassKind::kOutput));
   const float depth_thres = static_cast<float>(options_.geo_depth_thres);
-  const float photo_thres = static_cast<float>(options_.photo_thres);
+  const float min_confidence = static_cast<float>(dynamic ? options_.dynamic_min_confidence : options_.photo_thres);
 
   ViewPassResult result;
   if (kind == PassKind::kOutput) {
@@ -330,7 +345,7 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
   std::vector<std::vector<PairGeometry>> scratch(threads, std::vector<PairGeometry>(num_sources));
   std::vector<std::vector<int64_t>> histograms(
       threads, std::vector<int64_t>(kind == PassKind::kHistogram ? grid->steps() : 0, 0));
-  std::vector<int64_t> kept(threads, 0);
+  std::vector<int64_t> kept(threads, 0), geo_kept(threads, 0);
 
   ParallelFor(num_blocks, threads, [&](int block, int thread) {
     const int row_begin = block * options_.block_rows;
@@ -363,7 +378,6 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
           continue;
         }
         bool geo_ok = false;
-        bool keep = false;
         float sum = 0.0f;  // sum(all_srcview_depth_ests): float32, source order
         int consistent = 0;
         if (dynamic) {
@@ -377,7 +391,6 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
             }
           }
           geo_ok = valid && DynamicKeep(min_level, num_sources);
-          keep = geo_ok;
         } else {
           for (int s = 0; s < num_sources; ++s) {
             if (geo[s].dist[i] < options_.geo_pixel_thres && geo[s].rel[i] < depth_thres) {
@@ -386,9 +399,11 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
             }
           }
           geo_ok = valid && consistent >= options_.geo_mask_thres;
-          keep = geo_ok && (!has_conf || ref_maps->confidence.at<float>(y, x) > photo_thres);
         }
-        if (geo_ok && kind == PassKind::kOutput) result.geo_mask.at<uint8_t>(y, x) = 1;
+        if (!geo_ok) continue;
+        ++geo_kept[thread];
+        if (kind == PassKind::kOutput) result.geo_mask.at<uint8_t>(y, x) = 1;
+        const bool keep = !has_conf || ref_maps->confidence.at<float>(y, x) > min_confidence;
         if (!keep) continue;
         ++kept[thread];
         if (kind == PassKind::kOutput) {
@@ -400,6 +415,7 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
     }
   });
   for (int64_t k : kept) result.kept += k;
+  for (int64_t k : geo_kept) result.geo_kept += k;
   if (kind == PassKind::kHistogram) {
     result.histogram.assign(grid->steps(), 0);
     for (const auto& h : histograms) {
@@ -413,7 +429,7 @@ void Fuser::EmitView(int index, const ViewPassResult& pass, io::PointCloud* clou
   const FusionView& view = input_.views[index];
   const FusionCamera& cam = views_[index].camera;
   if (!mask_dir.empty()) {
-    // The dynamic filter has no photometric term, so final == geo there (as in the authors' code).
+    // The authors' dynamic filter has no photometric term, so final == geo there unless dynamic_min_confidence > 0.
     const cv::Mat geo255 = pass.geo_mask * 255;
     const cv::Mat final255 = pass.mask * 255;
     io::WriteImageRaw(JoinPath(mask_dir, view.name + "_geo.png"), geo255);
@@ -470,12 +486,13 @@ std::vector<double> Fuser::Pass(PassKind kind, const DynamicThresholds* threshol
     if (kind == PassKind::kHistogram) {
       histograms->push_back(std::move(pass.histogram));
     } else {
-      ratios.push_back(static_cast<double>(pass.kept) / num_pixels);  // np.mean(geo_mask)
+      ratios.push_back(static_cast<double>(pass.geo_kept) / num_pixels);  // np.mean(geo_mask)
     }
     if (kind == PassKind::kOutput) {
       EmitView(index, pass, &result->cloud, mask_dir);
       stats_[index].kept = pass.kept;
-      stats_[index].kept_ratio = ratios.back();
+      stats_[index].geo_kept = pass.geo_kept;
+      stats_[index].kept_ratio = static_cast<double>(pass.kept) / num_pixels;
       stats_[index].fused = true;
     }
     progress.Step(input_.views[index].name);
@@ -555,15 +572,17 @@ FusionResult Fuser::Run(const std::string& mask_dir) {
     ratios = Pass(PassKind::kOutput, &thresholds, nullptr, nullptr, &result, mask_dir);
     for (size_t v = 0; v < references_.size(); ++v) {
       const int index = references_[v];
-      if (stats_[index].kept != histograms[v][final_k]) {
+      if (stats_[index].geo_kept != histograms[v][final_k]) {
         // Would mean the one-pass bookkeeping disagrees with the direct test; the output is still the
         // direct test's, but the chosen t may differ from the authors' search.
         LOG_WARNING << "View " << stats_[index].name << ": one-pass search predicted " << histograms[v][final_k]
-                    << " kept pixels, the output pass kept " << stats_[index].kept;
+                    << " kept pixels, the output pass kept " << stats_[index].geo_kept;
       }
     }
   }
-  summary.mean_kept_ratio = ratios.empty() ? 0 : MeanRatio(ratios);
+  std::vector<double> kept_ratios;  // = ratios unless a confidence test dropped pixels
+  for (int index : references_) kept_ratios.push_back(stats_[index].kept_ratio);
+  summary.mean_kept_ratio = kept_ratios.empty() ? 0 : MeanRatio(kept_ratios);
   summary.views = stats_;
   summary.num_points = static_cast<int64_t>(result.cloud.size());
   summary.passes = passes_;

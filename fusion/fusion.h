@@ -10,7 +10,9 @@
 //    search on [-2, 2] so that the mean kept ratio over the views is about 0.25 (>= 0.25 -> stricter).
 //    Depth = mean of the reference depth and the reprojected depths passing level 10; colour = the
 //    reference pixel. The authors' thresholds geo_pixel_thres / geo_depth_thres / photo_thres /
-//    geo_mask_thres are parsed but unused by that script.
+//    geo_mask_thres are parsed but unused by that script. Ours, optional: a floor under t (the
+//    search interval's lower end) and a confidence test after the search (dynamic_min_confidence);
+//    see RealSceneFusionDefaults.
 //  * kFixed: MVSNet / IterMVS / PatchmatchNet eval.py: a source is consistent when the distance is
 //    < geo_pixel_thres and the relative depth error < geo_depth_thres; a pixel is kept when at least
 //    geo_mask_thres sources are consistent and (if the view has a confidence map) its confidence is
@@ -71,6 +73,10 @@ struct FusionOptions {
   DynamicSearch dynamic_search = DynamicSearch::kOnePass;
   // If set, skip the search and filter at this t (one pass).
   std::optional<double> dynamic_log_scale;
+  // > 0: after the search, also drop pixels whose confidence is <= this (views with a confidence map
+  // only). The search, as the authors', sees the geometric test alone, so t does not change. 0: off,
+  // the authors' filter. In [0, 1).
+  double dynamic_min_confidence = 0;
 
   // ---- fixed mode (IterMVS eval.py; the IGEV evaluate_mvs.py flags have the same defaults) ----
   // Maximum round-trip reprojection error in pixels (`--geo_pixel_thres 1`).
@@ -109,7 +115,27 @@ struct FusionOptions {
 
   bool Check() const;
   void Print() const;
+  // Whether the filter reads confidence maps (fixed mode, or the dynamic confidence test).
+  bool UsesConfidence() const { return mode == FusionMode::kFixed || dynamic_min_confidence > 0; }
 };
+
+// The dynamic filter's limits for real scenes (COLMAP workspaces: `igev_mvs run|fuse`, `igev_fuse
+// --workspace`); the DTU layout keeps the authors' filter. The authors' search loosens the thresholds
+// until about 25% of all pixels pass, whatever the network's certainty. That suits DTU, whose objects
+// fill the views, but on a real scene with textureless or reflective surroundings (the statue of
+// ../shared/data stands on white paper on a glass table) the quarter is filled with confident-looking
+// wrong depths. So here t stays >= -0.5 (tolerances at most ~3x the authors' base i/4 px and i/1300,
+// instead of 100x), and a pixel must also have confidence > 0.9. Measured (data/README.md, MVS card):
+// on the real statue the cloud goes from clutter to a clean object; on the synthetic demo with ground
+// truth, F-score at 0.05 falls from 61.3% to 56.8% (precision 89.1% -> 92.7%, recall 46.8% -> 41.0%).
+struct RealSceneFusionDefaults {
+  static constexpr double kMinLogScale = -0.5;
+  static constexpr double kMinConfidence = 0.9;
+};
+// Sets the dynamic search's floor (dynamic_log_scale_min) and dynamic_min_confidence: to the given
+// values where they are not NaN, else to RealSceneFusionDefaults for a real scene, else to the
+// authors' (-2 and off). Command lines pass NaN for a flag the user did not give.
+void SetDynamicLimits(FusionOptions* options, bool real_scene, double min_log_scale, double min_confidence);
 
 struct ViewFusionStats {
   int id = -1;
@@ -118,6 +144,7 @@ struct ViewFusionStats {
   int height = 0;
   int num_sources = 0;  // sources actually used
   int64_t kept = 0;     // kept pixels = points contributed
+  int64_t geo_kept = 0;  // pixels passing the geometric test (= kept unless a confidence test drops some)
   double kept_ratio = 0;
   bool fused = false;   // false: skipped (see `skipped`), or not a reference (no sources)
   std::string skipped;  // why, when skipped

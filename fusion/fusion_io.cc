@@ -27,6 +27,7 @@ void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summar
     opt["rounds"] = options.dynamic_rounds;
     opt["log_scale_min"] = options.dynamic_log_scale_min;
     opt["log_scale_max"] = options.dynamic_log_scale_max;
+    opt["min_confidence"] = options.dynamic_min_confidence;
     nlohmann::json rounds = nlohmann::json::array();
     for (const SearchRound& r : summary.rounds) rounds.push_back({{"log_scale", r.log_scale}, {"mean_kept_ratio", r.mean_kept_ratio}});
     j["rounds"] = rounds;
@@ -56,6 +57,7 @@ void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summar
       jv["height"] = v.height;
       jv["kept"] = v.kept;
       jv["kept_ratio"] = v.kept_ratio;
+      if (v.geo_kept != v.kept) jv["geo_kept"] = v.geo_kept;
     }
     if (!v.skipped.empty()) jv["skipped"] = v.skipped;
     views.push_back(jv);

@@ -370,6 +370,77 @@ TEST(Fusion, RunFusionWritesCloudMasksAndSummary) {
   EXPECT_EQ(j["rounds"].size(), 10u);
 }
 
+TEST(Fusion, DynamicConfidenceTestComesAfterTheSearch) {
+  const std::string dir = testing::CreateTestDir("fusion_dynamic_confidence");
+  const std::vector<SyntheticView> views = CrossScene();
+  WriteScene(dir, views, /*noise=*/0.002);
+  CreateDirs(dir + "/conf");
+  cv::Mat conf(kH, kW, CV_32FC1, cv::Scalar(0.95f));
+  conf.colRange(0, kW / 2).setTo(0.5f);
+  io::WritePfm(dir + "/conf/" + Id(0) + ".pfm", conf);
+  FusionInput input = LoadScene(dir);
+  input.views[0].confidence_path = dir + "/conf/" + Id(0) + ".pfm";
+  const FusionSummary authors = RunFusion(input, Quiet(), dir + "/authors");  // the map is not read
+  FusionOptions options = Quiet();
+  options.dynamic_min_confidence = 0.9;
+  const FusionSummary gated = RunFusion(input, options, dir + "/gated");
+  // The search sees the geometric test alone: same t, rounds and geometric masks.
+  EXPECT_EQ(gated.log_scale, authors.log_scale);
+  ASSERT_EQ(gated.rounds.size(), authors.rounds.size());
+  for (size_t r = 0; r < gated.rounds.size(); ++r) {
+    EXPECT_EQ(gated.rounds[r].mean_kept_ratio, authors.rounds[r].mean_kept_ratio);
+  }
+  EXPECT_EQ(gated.views[0].geo_kept, authors.views[0].kept);
+  // View 0 keeps exactly the authors' pixels of its confident right half; the others (no map) all.
+  const cv::Mat authors_mask = io::ReadImageGray(dir + "/authors/mask/" + Id(0) + "_final.png");
+  const int right_half = cv::countNonZero(authors_mask.colRange(kW / 2, kW));
+  EXPECT_GT(right_half, 0);
+  EXPECT_LT(right_half, authors.views[0].kept);
+  EXPECT_EQ(gated.views[0].kept, right_half);
+  const cv::Mat gated_mask = io::ReadImageGray(dir + "/gated/mask/" + Id(0) + "_final.png");
+  EXPECT_EQ(cv::countNonZero(gated_mask.colRange(0, kW / 2)), 0);
+  for (int v = 1; v < 5; ++v) EXPECT_EQ(gated.views[v].kept, authors.views[v].kept) << "view " << v;
+  EXPECT_LT(gated.mean_kept_ratio, authors.mean_kept_ratio);
+  const nlohmann::json j = nlohmann::json::parse(ReadFileText(dir + "/gated/fusion_summary.json"));
+  EXPECT_DOUBLE_EQ(j["options"]["min_confidence"].get<double>(), 0.9);
+  EXPECT_EQ(j["views"][0]["geo_kept"].get<int64_t>(), authors.views[0].kept);
+}
+
+TEST(Fusion, SearchFloorStopsTheLoosening) {
+  const std::string dir = testing::CreateTestDir("fusion_search_floor");
+  const std::vector<SyntheticView> views = CrossScene();
+  WriteScene(dir, views, /*noise=*/0.03);  // so noisy that the authors' search loosens far
+  const FusionInput input = LoadScene(dir);
+  const FusionResult authors = FuseDepthMaps(input, Quiet());
+  ASSERT_LT(authors.summary.log_scale, -0.75);
+  FusionOptions options = Quiet();
+  SetDynamicLimits(&options, /*real_scene=*/true, std::nan(""), 0.0);
+  EXPECT_EQ(options.dynamic_log_scale_min, RealSceneFusionDefaults::kMinLogScale);
+  const FusionResult floored = FuseDepthMaps(input, options);
+  EXPECT_GE(floored.summary.log_scale, -0.5);
+  EXPECT_LT(floored.summary.log_scale, -0.49);  // still wants looser: it ends at the floor
+  EXPECT_LT(floored.summary.mean_kept_ratio, authors.summary.mean_kept_ratio);
+  EXPECT_LT(floored.cloud.size(), authors.cloud.size());
+}
+
+TEST(Fusion, DynamicLimitsDefaultByInputAndYieldToGivenValues) {
+  const double unset = std::nan("");
+  FusionOptions options;
+  SetDynamicLimits(&options, /*real_scene=*/true, unset, unset);
+  EXPECT_EQ(options.dynamic_log_scale_min, -0.5);
+  EXPECT_EQ(options.dynamic_min_confidence, 0.9);
+  EXPECT_TRUE(options.UsesConfidence());
+  SetDynamicLimits(&options, /*real_scene=*/false, unset, unset);
+  EXPECT_EQ(options.dynamic_log_scale_min, -2.0);
+  EXPECT_EQ(options.dynamic_min_confidence, 0.0);
+  EXPECT_FALSE(options.UsesConfidence());
+  SetDynamicLimits(&options, /*real_scene=*/true, -1.0, 0.0);
+  EXPECT_EQ(options.dynamic_log_scale_min, -1.0);
+  EXPECT_EQ(options.dynamic_min_confidence, 0.0);
+  options.dynamic_min_confidence = 1.0;
+  EXPECT_THROW(options.Check(), Error);
+}
+
 TEST(Fusion, BadOptionsAndInputsThrow) {
   FusionOptions options;
   options.max_source_views = 11;

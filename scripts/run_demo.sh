@@ -2,7 +2,8 @@
 # README command 1: install dependencies, build, and run the main job on the embedded demo:
 #   a synthetic scene (rendered by igev_synth, textures rich enough for SIFT) -> real COLMAP (CPU)
 #   -> IGEV-MVS depth maps (the shipped default model) -> fusion -> Poisson mesh,
-# then aligns the result to the ground-truth cameras (igev_align) and reports the camera errors.
+# then aligns the result to the ground-truth cameras (igev_align), reports the camera errors and
+# scores the cloud against the true surface (igev_eval_cloud).
 # OUT (default out/demo) is the output folder; a rerun resumes where the last one stopped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -40,6 +41,14 @@ fi
 "$BIN/igev_align" --model "$OUT/workspace/sparse" --reference "$OUT/scene/cams" --reference-format mvsnet \
   --apply-to "$OUT/workspace/fused.ply" --out "$OUT/aligned" --no-model-output \
   || echo "run_demo: WARNING: alignment to the ground-truth cameras failed (see above)"
+# Precision / recall / F-score of the aligned cloud against the true surface samples (thresholds in
+# scene units: the object cluster's radius is about 1.3; COLMAP's cameras are off by ~0.009 after
+# alignment, which bounds what 0.01 can show).
+if [ -f "$OUT/aligned/fused_aligned.ply" ]; then
+  "$BIN/igev_eval_cloud" --pred "$OUT/aligned/fused_aligned.ply" --gt "$OUT/scene/gt_points.ply" \
+    --threshold 0.01,0.02,0.05 --resolution 0.005 --out "$OUT/aligned" \
+    || echo "run_demo: WARNING: the cloud evaluation failed (see above)"
+fi
 
 echo
 echo "run_demo: done. Outputs:"
@@ -48,4 +57,5 @@ echo "  $OUT/workspace/sparse/           COLMAP model (undistorted), images/ bes
 echo "  $OUT/workspace/depth_maps/       IGEV-MVS depth maps (PFM), previews/ as PNG"
 echo "  $OUT/workspace/fused.ply         fused coloured point cloud"
 echo "  $OUT/workspace/meshed-poisson.ply  mesh (also .obj)"
-echo "  $OUT/aligned/                    the cloud in the ground-truth frame + alignment report"
+echo "  $OUT/aligned/                    the cloud in the ground-truth frame, alignment report and"
+echo "                                   cloud_eval.md/.json (precision, recall, F-score against the truth)"

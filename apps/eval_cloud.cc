@@ -1,0 +1,45 @@
+// igev_eval_cloud: scores a reconstructed point cloud against a ground-truth cloud in the same frame
+// (eval/cloud_eval.h): precision, recall and F-score at each --threshold, as the Tanks and Temples and
+// ETH3D benchmarks report them, plus accuracy and completeness means and medians. Prints the table
+// (markdown) and, with --out, writes cloud_eval.md and cloud_eval.json there.
+//
+//   igev_eval_cloud --pred aligned/fused_aligned.ply --gt scene/gt_points.ply --threshold 0.01,0.02,0.05
+//
+// Both clouds must be in the same frame and units (igev_align moves a COLMAP cloud into a reference
+// frame). Exit status 1 on bad input (the message names the file).
+#include <CLI/CLI.hpp>
+#include <cstdlib>
+#include <iostream>
+
+#include "eval/cloud_eval.h"
+#include "io/base/check.h"
+#include "io/base/logging.h"
+
+int main(int argc, char** argv) {
+  igev::eval::CloudEvalOptions options;
+  std::string pred, gt, out;
+  CLI::App app{"Point cloud against a ground-truth cloud: precision, recall, F-score, accuracy, completeness"};
+  app.add_option("--pred", pred, "reconstructed cloud (PLY)")->required();
+  app.add_option("--gt", gt, "ground-truth cloud (PLY), same frame and units")->required();
+  app.add_option("--threshold", options.thresholds, "distance thresholds, comma-separated (ground-truth units)")
+      ->delimiter(',')
+      ->required();
+  app.add_option("--resolution", options.resolution,
+                 "thin both clouds to this point spacing first (greedy radius thinning; 0 = none)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--out", out, "folder for cloud_eval.md and cloud_eval.json");
+  app.add_option("--threads", options.num_threads, "worker threads")->check(CLI::PositiveNumber);
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const igev::eval::CloudEvalMetrics metrics = igev::eval::EvaluateCloudFiles(pred, gt, options);
+    std::cout << igev::eval::FormatCloudEvalMarkdown(metrics, pred, gt) << std::flush;
+    if (!out.empty()) {
+      igev::eval::WriteCloudEvalReport(out, metrics, pred, gt, options);
+      LOG_INFO << "Wrote " << out << "/cloud_eval.md and cloud_eval.json";
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "igev_eval_cloud: error: " << e.what() << std::endl;
+    return EXIT_FAILURE;
+  }
+  return EXIT_SUCCESS;
+}
