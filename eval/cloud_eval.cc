@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
+#include "eval/dtu_eval.h"
 #include "eval/point_search.h"
 #include "io/base/check.h"
 #include "io/base/file_util.h"
@@ -61,7 +63,8 @@ bool CloudEvalOptions::Check() const {
 
 CloudEvalMetrics EvaluateCloud(const std::vector<Eigen::Vector3d>& prediction,
                                const std::vector<Eigen::Vector3d>& ground_truth, const CloudEvalOptions& options,
-                               const std::string& prediction_source, const std::string& ground_truth_source) {
+                               const std::string& prediction_source, const std::string& ground_truth_source,
+                               CloudEvalDetails* details) {
   options.Check();
   CheckFinite(prediction, prediction_source);
   CheckFinite(ground_truth, ground_truth_source);
@@ -89,15 +92,33 @@ CloudEvalMetrics EvaluateCloud(const std::vector<Eigen::Vector3d>& prediction,
     r.fscore = r.precision + r.recall > 0 ? 2 * r.precision * r.recall / (r.precision + r.recall) : 0;
     m.at.push_back(r);
   }
+  if (details != nullptr) *details = {pred, gt, pred_to_gt, gt_to_pred};
   return m;
 }
 
 CloudEvalMetrics EvaluateCloudFiles(const std::string& prediction_ply, const std::string& ground_truth_ply,
-                                    const CloudEvalOptions& options) {
+                                    const CloudEvalOptions& options, CloudEvalDetails* details) {
   options.Check();
   const std::vector<Eigen::Vector3d> pred = ToDoublePoints(io::ReadPointCloudPly(prediction_ply).points);
   const std::vector<Eigen::Vector3d> gt = ToDoublePoints(io::ReadPointCloudPly(ground_truth_ply).points);
-  return EvaluateCloud(pred, gt, options, prediction_ply, ground_truth_ply);
+  return EvaluateCloud(pred, gt, options, prediction_ply, ground_truth_ply, details);
+}
+
+void WriteCloudErrorClouds(const std::string& out_dir, const CloudEvalDetails& details, double saturation) {
+  THROW_CHECK(std::isfinite(saturation) && saturation > 0) << saturation;
+  CreateDirs(out_dir);
+  const auto write = [&](const std::string& name, const std::vector<Eigen::Vector3d>& points,
+                         const std::vector<double>& distances) {
+    THROW_CHECK_EQ(points.size(), distances.size());
+    io::PointCloud cloud;
+    for (size_t i = 0; i < points.size(); ++i) {
+      cloud.points.push_back(points[i].cast<float>());
+      cloud.colors.push_back(DtuErrorColor(distances[i], saturation, std::numeric_limits<double>::infinity()));
+    }
+    io::WritePointCloudPly(JoinPath(out_dir, name), cloud);
+  };
+  write("pred_error.ply", details.prediction, details.prediction_to_ground_truth);
+  write("gt_error.ply", details.ground_truth, details.ground_truth_to_prediction);
 }
 
 std::string FormatCloudEvalMarkdown(const CloudEvalMetrics& m, const std::string& prediction,

@@ -49,16 +49,28 @@ struct CloudEvalMetrics {
   std::vector<CloudEvalAtThreshold> at;  // one per threshold, in the options' order
 };
 
+// The thinned clouds and each point's distance to the other cloud (for error-coloured clouds).
+struct CloudEvalDetails {
+  std::vector<Eigen::Vector3d> prediction, ground_truth;
+  std::vector<double> prediction_to_ground_truth, ground_truth_to_prediction;
+};
+
 // Throws igev::Error for bad options; DataError, naming the cloud's source, for an empty cloud or a
 // non-finite point.
 CloudEvalMetrics EvaluateCloud(const std::vector<Eigen::Vector3d>& prediction,
                                const std::vector<Eigen::Vector3d>& ground_truth, const CloudEvalOptions& options,
                                const std::string& prediction_source = "prediction",
-                               const std::string& ground_truth_source = "ground truth");
+                               const std::string& ground_truth_source = "ground truth",
+                               CloudEvalDetails* details = nullptr);
 
 // Reads both PLY files (their vertices; io/point_cloud.h) and scores them. DataError names the file.
 CloudEvalMetrics EvaluateCloudFiles(const std::string& prediction_ply, const std::string& ground_truth_ply,
-                                    const CloudEvalOptions& options);
+                                    const CloudEvalOptions& options, CloudEvalDetails* details = nullptr);
+
+// Writes <out_dir>/pred_error.ply (the thinned prediction coloured by its distance to the ground truth)
+// and gt_error.ply (the ground truth by its distance to the prediction): white at 0 to red at
+// `saturation` and beyond, the DTU evaluation's colours (DtuErrorColor).
+void WriteCloudErrorClouds(const std::string& out_dir, const CloudEvalDetails& details, double saturation);
 
 // A markdown table of the metrics (one row per threshold, the means above it).
 std::string FormatCloudEvalMarkdown(const CloudEvalMetrics& metrics, const std::string& prediction,

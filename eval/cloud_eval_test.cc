@@ -117,6 +117,18 @@ TEST(CloudEval, FilesAndReport) {
   // float32 storage moves the lifted rows by < 1e-7.
   EXPECT_NEAR(m.at[0].fscore, 4.0 / 7, 1e-6);
   WriteCloudEvalReport(JoinPath(dir, "out"), m, "pred.ply", "gt.ply", options);
+  CloudEvalDetails details;
+  EvaluateCloudFiles(JoinPath(dir, "pred.ply"), JoinPath(dir, "gt.ply"), options, &details);
+  ASSERT_EQ(details.prediction_to_ground_truth.size(), 75u);
+  WriteCloudErrorClouds(JoinPath(dir, "out"), details, 2.0);
+  const io::PointCloud errors = io::ReadPointCloudPly(JoinPath(dir, "out/pred_error.ply"));
+  ASSERT_EQ(errors.size(), 75u);
+  ASSERT_TRUE(errors.HasColors());
+  // 0.3 of 2.0 -> a light pink (255, 217, 217); the outliers (10) are saturated red.
+  EXPECT_EQ(errors.colors[0][0], 255);
+  EXPECT_NEAR(errors.colors[0][1], 217, 1);
+  EXPECT_EQ(errors.colors[60][1], 0);
+  EXPECT_EQ(io::ReadPointCloudPly(JoinPath(dir, "out/gt_error.ply")).size(), 100u);
   std::ifstream in(JoinPath(dir, "out/cloud_eval.json"));
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j["num_prediction"], 75);

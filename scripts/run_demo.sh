@@ -58,4 +58,5 @@ echo "  $OUT/workspace/depth_maps/       IGEV-MVS depth maps (PFM), previews/ as
 echo "  $OUT/workspace/fused.ply         fused coloured point cloud"
 echo "  $OUT/workspace/meshed-poisson.ply  mesh (also .obj)"
 echo "  $OUT/aligned/                    the cloud in the ground-truth frame, alignment report and"
-echo "                                   cloud_eval.md/.json (precision, recall, F-score against the truth)"
+echo "                                   cloud_eval.md/.json (precision, recall, F-score against the truth),"
+echo "                                   pred_error.ply / gt_error.ply (white to red at 0.05 scene units)"
