@@ -32,9 +32,8 @@ int main(int argc, char** argv) {
   fusion::DtuLayoutOptions dtu;
   std::string workspace, depth_outputs, output_dir, ply_path, mode = "dynamic", search = "one-pass";
   double log_scale = std::numeric_limits<double>::quiet_NaN();
-  // NaN unless given: SetDynamicLimits then picks the real-scene limits for --workspace, the authors' for --scan.
-  double min_log_scale = std::numeric_limits<double>::quiet_NaN();
-  double min_confidence = std::numeric_limits<double>::quiet_NaN();
+  // NaN unless given: SetFusionLimits then picks the real-scene limits for --workspace, the authors' for --scan.
+  fusion::FusionLimits limits;
   double cache_mib = static_cast<double>(options.max_cache_bytes >> 20);
   bool strict = false, no_normals = false, mesh = false;
 
@@ -56,11 +55,15 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"one-pass", "recompute"}));
   app.add_option("--log-scale", log_scale, "dynamic: use this t = log10 threshold scale, no search");
   app.add_option("--target-ratio", options.dynamic_target_ratio, "dynamic: mean kept-pixel ratio of the search");
-  app.add_option("--min-log-scale", min_log_scale,
+  app.add_option("--min-log-scale", limits.min_log_scale,
                  "dynamic: lowest t of the search (default -0.5 for --workspace, the authors' -2 for --scan)");
-  app.add_option("--min-confidence", min_confidence,
+  app.add_option("--min-confidence", limits.min_confidence,
                  "dynamic: also drop pixels of confidence <= this (default 0.9 for --workspace, 0 = off for --scan)")
       ->check(CLI::Range(0.0, 0.999));
+  app.add_option("--min-texture", limits.min_texture,
+                 "drop pixels whose image is flat: grey-level deviation over 7x7 below this (default 1 for "
+                 "--workspace, 0 = off for --scan)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--rounds", options.dynamic_rounds, "dynamic: binary-search rounds")->check(CLI::Range(1, 16));
   app.add_option("--geo-pixel-thres", options.geo_pixel_thres, "fixed: max reprojection error (px)");
   app.add_option("--geo-depth-thres", options.geo_depth_thres, "fixed: max relative depth error");
@@ -86,7 +89,7 @@ int main(int argc, char** argv) {
     options.skip_bad_views = !strict;
     options.estimate_normals = !no_normals;
     options.max_cache_bytes = static_cast<int64_t>(cache_mib * (1 << 20));
-    fusion::SetDynamicLimits(&options, /*real_scene=*/!workspace.empty(), min_log_scale, min_confidence);
+    fusion::SetFusionLimits(&options, /*real_scene=*/!workspace.empty(), limits);
     THROW_CHECK(options.Check());
 
     fusion::FusionInput input;

@@ -64,24 +64,27 @@ void AddDepthOptions(CLI::App* cmd, mvs::DepthEstimatorOptions& depth) {
       ->check(CLI::NonNegativeNumber);
 }
 
-// Fusion flags; the dynamic limits stay NaN unless given (then SetDynamicLimits picks the defaults
-// of the input: real-scene limits for a COLMAP workspace, the authors' filter for the DTU layout).
+// Fusion flags; the limits stay NaN unless given (then SetFusionLimits picks the defaults of the
+// input: real-scene limits for a COLMAP workspace, the authors' filter for the DTU layout).
 struct FusionFlags {
   std::string mode = "dynamic";
-  double min_log_scale = std::numeric_limits<double>::quiet_NaN();
-  double min_confidence = std::numeric_limits<double>::quiet_NaN();
+  fusion::FusionLimits limits;
 };
 
 void AddFusionOptions(CLI::App* cmd, FusionFlags& flags, fusion::FusionOptions& fusion) {
   cmd->add_option("--fusion", flags.mode, "dynamic (the authors' filter_depth search) | fixed")
       ->check(CLI::IsMember({"dynamic", "fixed"}));
-  cmd->add_option("--min-log-scale", flags.min_log_scale,
+  cmd->add_option("--min-log-scale", flags.limits.min_log_scale,
                   "dynamic: lowest t of the threshold search, i.e. loosen at most 10^-t times the authors' base "
                   "tolerances (default -0.5 for a COLMAP workspace, the authors' -2 for --dtu)");
-  cmd->add_option("--min-confidence", flags.min_confidence,
+  cmd->add_option("--min-confidence", flags.limits.min_confidence,
                   "dynamic: also drop pixels of confidence <= this (default 0.9 for a COLMAP workspace, "
                   "0 = off for --dtu, as the authors')")
       ->check(CLI::Range(0.0, 0.999));
+  cmd->add_option("--min-texture", flags.limits.min_texture,
+                  "drop pixels whose image is flat: grey-level deviation over 7x7 below this (default 1 for a "
+                  "COLMAP workspace, 0 = off for --dtu)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--geo-pixel-thres", fusion.geo_pixel_thres, "fixed mode: max reprojection error (px)");
   cmd->add_option("--geo-depth-thres", fusion.geo_depth_thres, "fixed mode: max relative depth error");
   cmd->add_option("--geo-mask-thres", fusion.geo_mask_thres, "fixed mode: min consistent source views");
@@ -118,7 +121,7 @@ int ReportDepthResults(const std::vector<mvs::ViewDepthResult>& results) {
 fusion::FusionSummary Fuse(const mvs::MvsScene& scene, const std::string& out, const FusionFlags& flags,
                            bool real_scene, fusion::FusionOptions fusion_options) {
   fusion_options.mode = fusion::ParseFusionMode(flags.mode);
-  fusion::SetDynamicLimits(&fusion_options, real_scene, flags.min_log_scale, flags.min_confidence);
+  fusion::SetFusionLimits(&fusion_options, real_scene, flags.limits);
   const fusion::FusionInput input = mvs::BuildFusionInputFromOutputs(scene, out, fusion_options.UsesConfidence());
   if (input.views.empty()) throw Error("no depth maps in " + out + " to fuse (run `igev_mvs depth` first)");
   const fusion::FusionSummary summary = fusion::RunFusion(input, fusion_options, out);

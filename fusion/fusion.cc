@@ -47,23 +47,29 @@ bool FusionOptions::Check() const {
   THROW_CHECK_GE(max_cache_bytes, 0);
   THROW_CHECK_GE(block_rows, 1);
   THROW_CHECK_GT(normal_max_depth_jump, 0);
+  THROW_CHECK(std::isfinite(min_texture) && min_texture >= 0) << min_texture;
+  THROW_CHECK(texture_window >= 3 && texture_window % 2 == 1) << texture_window;
   return true;
 }
 
-void SetDynamicLimits(FusionOptions* options, bool real_scene, double min_log_scale, double min_confidence) {
+void SetFusionLimits(FusionOptions* options, bool real_scene, const FusionLimits& given) {
   const FusionOptions authors;
-  options->dynamic_log_scale_min = !std::isnan(min_log_scale) ? min_log_scale
-                                   : real_scene             ? RealSceneFusionDefaults::kMinLogScale
-                                                            : authors.dynamic_log_scale_min;
-  options->dynamic_min_confidence = !std::isnan(min_confidence) ? min_confidence
-                                    : real_scene              ? RealSceneFusionDefaults::kMinConfidence
-                                                              : authors.dynamic_min_confidence;
+  const auto pick = [real_scene](double value, double real, double author) {
+    return !std::isnan(value) ? value : real_scene ? real : author;
+  };
+  options->dynamic_log_scale_min =
+      pick(given.min_log_scale, RealSceneFusionDefaults::kMinLogScale, authors.dynamic_log_scale_min);
+  options->dynamic_min_confidence =
+      pick(given.min_confidence, RealSceneFusionDefaults::kMinConfidence, authors.dynamic_min_confidence);
+  options->min_texture = pick(given.min_texture, RealSceneFusionDefaults::kMinTexture, authors.min_texture);
 }
 
 void FusionOptions::Print() const {
   LOG_INFO << "Fusion options: mode " << FusionModeName(mode);
   if (mode == FusionMode::kDynamic) {
-    if (dynamic_min_confidence > 0) LOG_INFO << "  dynamic: then confidence > " << dynamic_min_confidence;
+    if (dynamic_min_confidence > 0) {
+      LOG_INFO << "  dynamic: then confidence > " << dynamic_min_confidence;
+    }
     if (dynamic_log_scale) {
       LOG_INFO << "  dynamic: given log10 scale t " << *dynamic_log_scale;
     } else {
@@ -74,6 +80,10 @@ void FusionOptions::Print() const {
   } else {
     LOG_INFO << "  fixed: geo_pixel_thres " << geo_pixel_thres << " px, geo_depth_thres " << geo_depth_thres
              << ", geo_mask_thres " << geo_mask_thres << ", photo_thres " << photo_thres;
+  }
+  if (min_texture > 0) {
+    LOG_INFO << "  texture: grey-level deviation >= " << min_texture << " over " << texture_window << "x"
+             << texture_window;
   }
   LOG_INFO << "  max_source_views " << max_source_views << ", cache " << max_cached_views << " views / "
            << (max_cache_bytes >> 20) << " MiB, threads " << num_threads << ", normals "
@@ -162,6 +172,22 @@ cv::Mat ReferenceColors(const std::string& path, cv::Size size) {
   return colors;
 }
 
+// Standard deviation of the grey levels (0-255) over a window x window box around each pixel
+// (replicated borders), from the reference colours.
+cv::Mat LocalGreyDeviation(const cv::Mat& colors_rgb, int window) {
+  cv::Mat grey;
+  cv::cvtColor(colors_rgb, grey, cv::COLOR_RGB2GRAY);
+  grey.convertTo(grey, CV_32F);
+  cv::Mat mean, mean_sq;
+  const cv::Size box(window, window);
+  cv::blur(grey, mean, box, cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  cv::blur(grey.mul(grey), mean_sq, box, cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  cv::Mat variance = cv::max(mean_sq - mean.mul(mean), 0.0);
+  cv::Mat deviation;
+  cv::sqrt(variance, deviation);
+  return deviation;
+}
+
 enum class PassKind {
   kHistogram,  // per-pixel largest kept grid index (dynamic, one-pass search)
   kCount,      // kept count at given dynamic thresholds
@@ -175,6 +201,7 @@ struct ViewPassResult {
   cv::Mat mask;      // CV_8UC1 0/1 final mask = fused pixels (kOutput)
   cv::Mat geo_mask;  // CV_8UC1 0/1 geometric test alone (differs from mask only with confidence)
   cv::Mat depth;  // CV_64FC1 fused depth where mask (kOutput)
+  cv::Mat colors;  // CV_8UC3 RGB reference colours at the depth size (kOutput)
 };
 
 struct PreparedView {
@@ -200,6 +227,8 @@ class Fuser {
   ViewPassResult ProcessView(int index, PassKind kind, const DynamicThresholds* thresholds,
                              const DynamicGrid* grid);
   void EmitView(int index, const ViewPassResult& pass, io::PointCloud* cloud, const std::string& mask_dir);
+  // The reference colours at `size`; grey (and *ok false) where the image fails to decode.
+  cv::Mat LoadColors(int index, cv::Size size, bool* ok) const;
   // Runs kind over all reference views; returns the kept ratio per reference view (in order).
   std::vector<double> Pass(PassKind kind, const DynamicThresholds* thresholds, const DynamicGrid* grid,
                            std::vector<std::vector<int64_t>>* histograms, FusionResult* result,
@@ -335,7 +364,11 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
   const float min_confidence = static_cast<float>(dynamic ? options_.dynamic_min_confidence : options_.photo_thres);
 
   ViewPassResult result;
+  cv::Mat texture;  // grey-level deviation, where the texture test applies
   if (kind == PassKind::kOutput) {
+    bool colors_ok = false;
+    result.colors = LoadColors(index, ref_depth.size(), &colors_ok);
+    if (options_.min_texture > 0 && colors_ok) texture = LocalGreyDeviation(result.colors, options_.texture_window);
     result.mask = cv::Mat::zeros(height, width, CV_8UC1);
     result.geo_mask = cv::Mat::zeros(height, width, CV_8UC1);
     result.depth = cv::Mat::zeros(height, width, CV_64FC1);
@@ -403,7 +436,8 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
         if (!geo_ok) continue;
         ++geo_kept[thread];
         if (kind == PassKind::kOutput) result.geo_mask.at<uint8_t>(y, x) = 1;
-        const bool keep = !has_conf || ref_maps->confidence.at<float>(y, x) > min_confidence;
+        const bool keep = (!has_conf || ref_maps->confidence.at<float>(y, x) > min_confidence) &&
+                          (texture.empty() || texture.at<float>(y, x) >= options_.min_texture);
         if (!keep) continue;
         ++kept[thread];
         if (kind == PassKind::kOutput) {
@@ -425,6 +459,21 @@ ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresho
   return result;
 }
 
+cv::Mat Fuser::LoadColors(int index, cv::Size size, bool* ok) const {
+  const FusionView& view = input_.views[index];
+  *ok = true;
+  try {
+    return ReferenceColors(view.image_path, size);
+  } catch (const DataError& e) {
+    // Only the header was checked up front; a file that fails to decode costs its colours (and its
+    // texture test) only.
+    if (!options_.skip_bad_views) throw;
+    LOG_WARNING << "View " << view.name << ": " << e.what() << "; its points are grey, with no texture test";
+    *ok = false;
+    return cv::Mat(size, CV_8UC3, cv::Scalar(128, 128, 128));
+  }
+}
+
 void Fuser::EmitView(int index, const ViewPassResult& pass, io::PointCloud* cloud, const std::string& mask_dir) {
   const FusionView& view = input_.views[index];
   const FusionCamera& cam = views_[index].camera;
@@ -435,15 +484,7 @@ void Fuser::EmitView(int index, const ViewPassResult& pass, io::PointCloud* clou
     io::WriteImageRaw(JoinPath(mask_dir, view.name + "_geo.png"), geo255);
     io::WriteImageRaw(JoinPath(mask_dir, view.name + "_final.png"), final255);
   }
-  cv::Mat colors;
-  try {
-    colors = ReferenceColors(view.image_path, pass.mask.size());
-  } catch (const DataError& e) {
-    // Only the header was checked up front; a file that fails to decode costs its colours only.
-    if (!options_.skip_bad_views) throw;
-    LOG_WARNING << "View " << view.name << ": " << e.what() << "; its points are grey";
-    colors = cv::Mat(pass.mask.size(), CV_8UC3, cv::Scalar(128, 128, 128));
-  }
+  const cv::Mat& colors = pass.colors;
   const std::vector<Eigen::Vector3d> normals =
       options_.estimate_normals ? EstimateDepthMapNormals(pass.depth, pass.mask, cam, options_.normal_max_depth_jump)
                                 : std::vector<Eigen::Vector3d>();

@@ -92,6 +92,14 @@ struct FusionOptions {
   double photo_thres = 0.3;
 
   // ---- common ----
+  // > 0: after the geometric (and confidence) test, also drop pixels whose reference image is flat:
+  // the standard deviation of its grey levels (0-255, at the depth map's size) over a
+  // texture_window x texture_window neighbourhood is below this. Such pixels carry no matching
+  // signal (the black cloth behind the Middlebury temple: two thirds of each view have a deviation
+  // below 1), so their depths are guesses. 0: off (the authors'). >= 0.
+  double min_texture = 0;
+  int texture_window = 7;  // odd, >= 3
+
   // Sources used per reference view, in pair order. The dynamic filter is defined for at most 10
   // (the authors' code crashes beyond); longer lists are cut to the first max_source_views with a
   // warning. 1..10.
@@ -125,17 +133,25 @@ struct FusionOptions {
 // fill the views, but on a real scene with textureless or reflective surroundings (the statue of
 // ../shared/data stands on white paper on a glass table) the quarter is filled with confident-looking
 // wrong depths. So here t stays >= -0.5 (tolerances at most ~3x the authors' base i/4 px and i/1300,
-// instead of 100x), and a pixel must also have confidence > 0.9. Measured (data/README.md, MVS card):
-// on the real statue the cloud goes from clutter to a clean object; on the synthetic demo with ground
-// truth, F-score at 0.05 falls from 61.3% to 56.8% (precision 89.1% -> 92.7%, recall 46.8% -> 41.0%).
+// instead of 100x), a pixel must also have confidence > 0.9, and its image must not be flat to within
+// one grey level (min_texture; the temple's black backdrop). Measured (data/README.md, MVS card): on
+// the real statue and the temple ring the cloud goes from clutter to a clean object; on the synthetic
+// demo with ground truth, F-score at 0.05 falls from 61.3% to 56.7% (precision 89.1% -> 92.6%,
+// recall 46.8% -> 40.8%).
 struct RealSceneFusionDefaults {
   static constexpr double kMinLogScale = -0.5;
   static constexpr double kMinConfidence = 0.9;
+  static constexpr double kMinTexture = 1.0;
 };
-// Sets the dynamic search's floor (dynamic_log_scale_min) and dynamic_min_confidence: to the given
-// values where they are not NaN, else to RealSceneFusionDefaults for a real scene, else to the
-// authors' (-2 and off). Command lines pass NaN for a flag the user did not give.
-void SetDynamicLimits(FusionOptions* options, bool real_scene, double min_log_scale, double min_confidence);
+// The limits a command line may give; NaN = not given.
+struct FusionLimits {
+  double min_log_scale = std::numeric_limits<double>::quiet_NaN();   // dynamic_log_scale_min
+  double min_confidence = std::numeric_limits<double>::quiet_NaN();  // dynamic_min_confidence
+  double min_texture = std::numeric_limits<double>::quiet_NaN();     // min_texture
+};
+// Sets dynamic_log_scale_min, dynamic_min_confidence and min_texture: to the given values where they
+// are not NaN, else to RealSceneFusionDefaults for a real scene, else to the authors' (-2, off, off).
+void SetFusionLimits(FusionOptions* options, bool real_scene, const FusionLimits& given);
 
 struct ViewFusionStats {
   int id = -1;

@@ -18,6 +18,8 @@ void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summar
   j["mode"] = summary.mode;
   nlohmann::json opt;
   opt["max_source_views"] = options.max_source_views;
+  opt["min_texture"] = options.min_texture;
+  if (options.min_texture > 0) opt["texture_window"] = options.texture_window;
   if (options.mode == FusionMode::kDynamic) {
     j["dynamic_search"] = summary.dynamic_search;
     j["log_scale"] = summary.log_scale;

@@ -406,6 +406,36 @@ TEST(Fusion, DynamicConfidenceTestComesAfterTheSearch) {
   EXPECT_EQ(j["views"][0]["geo_kept"].get<int64_t>(), authors.views[0].kept);
 }
 
+TEST(Fusion, FlatImageRegionsFailTheTextureTest) {
+  const std::string dir = testing::CreateTestDir("fusion_texture");
+  const std::vector<SyntheticView> views = CrossScene();
+  WriteScene(dir, views);
+  // View 0's left half becomes one flat grey: a 7x7 window centred at x <= 28 sees no texture.
+  cv::Mat rgb = io::ReadImageRgb(dir + "/scan/images/" + Id(0) + ".png");
+  rgb.colRange(0, kW / 2).setTo(cv::Scalar(100, 100, 100));
+  io::WriteImageRgb(dir + "/scan/images/" + Id(0) + ".png", rgb);
+  const FusionInput input = LoadScene(dir);
+  FusionOptions options = Quiet();
+  options.mode = FusionMode::kFixed;
+  options.geo_mask_thres = 4;  // kept: x, y in [3, kW - 4] x [3, kH - 4]
+  const FusionSummary plain = RunFusion(input, options, dir + "/plain");
+  EXPECT_EQ(plain.views[0].kept, (kW - 6) * (kH - 6));
+  options.min_texture = 1.0;
+  const FusionSummary textured = RunFusion(input, options, dir + "/textured");
+  EXPECT_EQ(textured.views[0].geo_kept, (kW - 6) * (kH - 6));
+  EXPECT_EQ(textured.views[0].kept, (kW - 3 - (kW / 2 - 3)) * (kH - 6));  // x in [29, 60]
+  const cv::Mat mask = io::ReadImageGray(dir + "/textured/mask/" + Id(0) + "_final.png");
+  EXPECT_EQ(mask.at<uint8_t>(20, 28), 0);
+  EXPECT_EQ(mask.at<uint8_t>(20, 29), 255);
+  // The gradient elsewhere has a deviation of about 6 grey levels: the other views lose nothing.
+  for (int v = 1; v < 5; ++v) EXPECT_EQ(textured.views[v].kept, plain.views[v].kept) << "view " << v;
+  options.min_texture = 8.0;  // above the gradient's deviation: only the windows across view 0's edge pass
+  const FusionSummary strict = RunFusion(input, options, dir + "/strict");
+  for (int v = 1; v < 5; ++v) EXPECT_EQ(strict.views[v].kept, 0) << "view " << v;
+  EXPECT_GT(strict.views[0].kept, 0);
+  EXPECT_LE(strict.views[0].kept, 6 * (kH - 6));  // x in [29, 34]
+}
+
 TEST(Fusion, SearchFloorStopsTheLoosening) {
   const std::string dir = testing::CreateTestDir("fusion_search_floor");
   const std::vector<SyntheticView> views = CrossScene();
@@ -414,7 +444,10 @@ TEST(Fusion, SearchFloorStopsTheLoosening) {
   const FusionResult authors = FuseDepthMaps(input, Quiet());
   ASSERT_LT(authors.summary.log_scale, -0.75);
   FusionOptions options = Quiet();
-  SetDynamicLimits(&options, /*real_scene=*/true, std::nan(""), 0.0);
+  FusionLimits given;
+  given.min_confidence = 0.0;
+  given.min_texture = 0.0;
+  SetFusionLimits(&options, /*real_scene=*/true, given);
   EXPECT_EQ(options.dynamic_log_scale_min, RealSceneFusionDefaults::kMinLogScale);
   const FusionResult floored = FuseDepthMaps(input, options);
   EXPECT_GE(floored.summary.log_scale, -0.5);
@@ -423,21 +456,29 @@ TEST(Fusion, SearchFloorStopsTheLoosening) {
   EXPECT_LT(floored.cloud.size(), authors.cloud.size());
 }
 
-TEST(Fusion, DynamicLimitsDefaultByInputAndYieldToGivenValues) {
-  const double unset = std::nan("");
+TEST(Fusion, LimitsDefaultByInputAndYieldToGivenValues) {
   FusionOptions options;
-  SetDynamicLimits(&options, /*real_scene=*/true, unset, unset);
+  SetFusionLimits(&options, /*real_scene=*/true, FusionLimits());
   EXPECT_EQ(options.dynamic_log_scale_min, -0.5);
   EXPECT_EQ(options.dynamic_min_confidence, 0.9);
+  EXPECT_EQ(options.min_texture, 1.0);
   EXPECT_TRUE(options.UsesConfidence());
-  SetDynamicLimits(&options, /*real_scene=*/false, unset, unset);
+  SetFusionLimits(&options, /*real_scene=*/false, FusionLimits());
   EXPECT_EQ(options.dynamic_log_scale_min, -2.0);
   EXPECT_EQ(options.dynamic_min_confidence, 0.0);
+  EXPECT_EQ(options.min_texture, 0.0);
   EXPECT_FALSE(options.UsesConfidence());
-  SetDynamicLimits(&options, /*real_scene=*/true, -1.0, 0.0);
+  FusionLimits given;
+  given.min_log_scale = -1.0;
+  given.min_confidence = 0.0;
+  SetFusionLimits(&options, /*real_scene=*/true, given);
   EXPECT_EQ(options.dynamic_log_scale_min, -1.0);
   EXPECT_EQ(options.dynamic_min_confidence, 0.0);
+  EXPECT_EQ(options.min_texture, 1.0);
   options.dynamic_min_confidence = 1.0;
+  EXPECT_THROW(options.Check(), Error);
+  options = FusionOptions();
+  options.texture_window = 4;
   EXPECT_THROW(options.Check(), Error);
 }
 
