@@ -478,7 +478,7 @@ void Fuser::EmitView(int index, const ViewPassResult& pass, io::PointCloud* clou
   const FusionView& view = input_.views[index];
   const FusionCamera& cam = views_[index].camera;
   if (!mask_dir.empty()) {
-    // The authors' dynamic filter has no photometric term, so final == geo there unless dynamic_min_confidence > 0.
+    // The authors' dynamic filter has no photometric term: final == geo there unless a confidence or texture test applies.
     const cv::Mat geo255 = pass.geo_mask * 255;
     const cv::Mat final255 = pass.mask * 255;
     io::WriteImageRaw(JoinPath(mask_dir, view.name + "_geo.png"), geo255);

@@ -12,7 +12,7 @@
 //    reference pixel. The authors' thresholds geo_pixel_thres / geo_depth_thres / photo_thres /
 //    geo_mask_thres are parsed but unused by that script. Ours, optional: a floor under t (the
 //    search interval's lower end) and a confidence test after the search (dynamic_min_confidence);
-//    see RealSceneFusionDefaults.
+//    see RealSceneFusionDefaults. Both modes: an optional texture test (min_texture).
 //  * kFixed: MVSNet / IterMVS / PatchmatchNet eval.py: a source is consistent when the distance is
 //    < geo_pixel_thres and the relative depth error < geo_depth_thres; a pixel is kept when at least
 //    geo_mask_thres sources are consistent and (if the view has a confidence map) its confidence is
@@ -127,7 +127,7 @@ struct FusionOptions {
   bool UsesConfidence() const { return mode == FusionMode::kFixed || dynamic_min_confidence > 0; }
 };
 
-// The dynamic filter's limits for real scenes (COLMAP workspaces: `igev_mvs run|fuse`, `igev_fuse
+// The fusion's limits for real scenes (COLMAP workspaces: `igev_mvs run|fuse`, `igev_fuse
 // --workspace`); the DTU layout keeps the authors' filter. The authors' search loosens the thresholds
 // until about 25% of all pixels pass, whatever the network's certainty. That suits DTU, whose objects
 // fill the views, but on a real scene with textureless or reflective surroundings (the statue of
@@ -160,7 +160,7 @@ struct ViewFusionStats {
   int height = 0;
   int num_sources = 0;  // sources actually used
   int64_t kept = 0;     // kept pixels = points contributed
-  int64_t geo_kept = 0;  // pixels passing the geometric test (= kept unless a confidence test drops some)
+  int64_t geo_kept = 0;  // pixels passing the geometric test (= kept unless a confidence or texture test drops some)
   double kept_ratio = 0;
   bool fused = false;   // false: skipped (see `skipped`), or not a reference (no sources)
   std::string skipped;  // why, when skipped
