@@ -5,23 +5,24 @@
 #
 #   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
 #
-# The shipped model is five such runs (model card):
+# The shipped model is six such runs (model card):
 #   STEPS=800 scripts/train_stereo_model.sh W                       # stage 1: warm start from the MVS model
 #   STAGE=2 INIT=W/run_stage1/checkpoints/step_0000800.ckpt STEPS=900 scripts/train_stereo_model.sh W
 #   STAGE=3 INIT=W/run_stage2/checkpoints/step_0000900.ckpt STEPS=900 scripts/train_stereo_model.sh W
 #   STAGE=4 INIT=W/run_stage3/checkpoints/step_0000900.ckpt STEPS=1000 scripts/train_stereo_model.sh W
 #   STAGE=5 INIT=W/run_stage4/checkpoints/step_0001000.ckpt STEPS=1000 scripts/train_stereo_model.sh W
-# (stages 2 to 5 started from the float16 export of the checkpoint, shipped before them). Each stage
+#   STAGE=6 INIT=W/run_stage5/checkpoints/step_0001000.ckpt STEPS=1000 scripts/train_stereo_model.sh W
+# (stages 2 to 6 started from the float16 export of the checkpoint, shipped before them). Each stage
 # trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
-# INIT with a fresh optimiser and one-cycle; stages 3 to 5 likewise, each on those and 100 more
-# (200-299, 300-399, then 400-499). To go on from the shipped model, use STAGE=5 with
-# INIT=data/models/igev_stereo.ckpt and a new SEED, or add a stage with new scenes (500 and up:
+# INIT with a fresh optimiser and one-cycle; stages 3 to 6 likewise, each on those and 100 more
+# (200-299, 300-399, 400-499, then 500-599). To go on from the shipped model, use STAGE=6 with
+# INIT=data/models/igev_stereo.ckpt and a new SEED, or add a stage with new scenes (600 and up:
 # add its number to the board stages' case pattern below).
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
-# STAGE (1 to 5: which training set, default 1), INIT (start from these weights, fresh optimiser;
-# replaces the warm start), SEED (training seed, default 2026, 2028, 2029, 2030, 2031 in stages 1 to 5),
+# STAGE (1 to 6: which training set, default 1), INIT (start from these weights, fresh optimiser;
+# replaces the warm start), SEED (training seed, default 2026, 2028, ..., 2032 in stages 1 to 6),
 # THREADS (default 1: with
 # other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
 # full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
@@ -47,9 +48,9 @@ case "$STAGE" in
   # The board stages: stage 2 renders scenes 100-199 and each later stage grows that set by the next
   # 100 (rendered into the same folder, so one WORK is reused), training on all of them: stage N on
   # scenes 100 to 100 * N - 1, default seed 2026 + N.
-  2|3|4|5) SEED=${SEED:-$((2026 + STAGE))}
+  2|3|4|5|6) SEED=${SEED:-$((2026 + STAGE))}
            scenes=(--first-scene 100 --num-scenes $((100 * (STAGE - 1))) --slanted-planes 3); train_set=stereo_boards ;;
-  *) echo "train_stereo_model: STAGE must be 1 to 5, not '$STAGE'" >&2; exit 1 ;;
+  *) echo "train_stereo_model: STAGE must be 1 to 6, not '$STAGE'" >&2; exit 1 ;;
 esac
 start=()
 if [ -n "$INIT" ]; then
