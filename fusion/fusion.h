@@ -136,8 +136,8 @@ struct FusionOptions {
 // instead of 100x), a pixel must also have confidence > 0.9, and its image must not be flat to within
 // one grey level (min_texture; the temple's black backdrop). Measured (data/README.md, MVS card): on
 // the real statue and the temple ring the cloud goes from clutter to a clean object; on the synthetic
-// demo with ground truth, F-score at 0.05 falls from 61.3% to 56.7% (precision 89.1% -> 92.6%,
-// recall 46.8% -> 40.8%).
+// demo with ground truth, F-score at 0.05 falls from 61.3% to 56.7% in one COLMAP run (precision
+// 89.1% -> 92.6%, recall 46.8% -> 40.8%) and from 65.5% to 64.1% in another.
 struct RealSceneFusionDefaults {
   static constexpr double kMinLogScale = -0.5;
   static constexpr double kMinConfidence = 0.9;
