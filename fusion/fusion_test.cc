@@ -112,6 +112,16 @@ std::vector<SyntheticView> CrossScene() {
   return views;
 }
 
+// Gives view 0 a confidence map (written to <dir>/conf): `left` on its left half, `right` on the rest.
+FusionInput WithHalfConfidence(const std::string& dir, FusionInput input, float left, float right) {
+  CreateDirs(dir + "/conf");
+  cv::Mat conf(kH, kW, CV_32FC1, cv::Scalar(right));
+  conf.colRange(0, kW / 2).setTo(left);
+  io::WritePfm(dir + "/conf/" + Id(0) + ".pfm", conf);
+  input.views[0].confidence_path = dir + "/conf/" + Id(0) + ".pfm";
+  return input;
+}
+
 FusionOptions Quiet(FusionOptions options = FusionOptions()) {
   options.num_threads = 2;
   return options;
@@ -185,12 +195,7 @@ TEST(Fusion, FixedModeConfidenceThreshold) {
   const std::string dir = testing::CreateTestDir("fusion_confidence");
   const std::vector<SyntheticView> views = CrossScene();
   WriteScene(dir, views);
-  CreateDirs(dir + "/conf");
-  cv::Mat conf(kH, kW, CV_32FC1, cv::Scalar(0.9f));
-  conf.colRange(0, kW / 2).setTo(0.1f);
-  io::WritePfm(dir + "/conf/" + Id(0) + ".pfm", conf);
-  FusionInput input = LoadScene(dir);
-  input.views[0].confidence_path = dir + "/conf/" + Id(0) + ".pfm";
+  const FusionInput input = WithHalfConfidence(dir, LoadScene(dir), 0.1f, 0.9f);
   FusionOptions options = Quiet();
   options.mode = FusionMode::kFixed;
   options.geo_mask_thres = 4;
@@ -374,12 +379,7 @@ TEST(Fusion, DynamicConfidenceTestComesAfterTheSearch) {
   const std::string dir = testing::CreateTestDir("fusion_dynamic_confidence");
   const std::vector<SyntheticView> views = CrossScene();
   WriteScene(dir, views, /*noise=*/0.002);
-  CreateDirs(dir + "/conf");
-  cv::Mat conf(kH, kW, CV_32FC1, cv::Scalar(0.95f));
-  conf.colRange(0, kW / 2).setTo(0.5f);
-  io::WritePfm(dir + "/conf/" + Id(0) + ".pfm", conf);
-  FusionInput input = LoadScene(dir);
-  input.views[0].confidence_path = dir + "/conf/" + Id(0) + ".pfm";
+  const FusionInput input = WithHalfConfidence(dir, LoadScene(dir), 0.5f, 0.95f);
   const FusionSummary authors = RunFusion(input, Quiet(), dir + "/authors");  // the map is not read
   FusionOptions options = Quiet();
   options.dynamic_min_confidence = 0.9;
