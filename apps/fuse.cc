@@ -61,9 +61,11 @@ int main(int argc, char** argv) {
                  "dynamic: also drop pixels of confidence <= this (default 0.9 for --workspace, 0 = off for --scan)")
       ->check(CLI::Range(0.0, 0.999));
   app.add_option("--min-texture", limits.min_texture,
-                 "drop pixels whose image is flat: grey-level deviation over 7x7 below this (default 1 for "
+                 "drop pixels whose image is flat: grey-level deviation over --texture-window below this (default 1 for "
                  "--workspace, 0 = off for --scan)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--texture-window", options.texture_window, "side of the --min-texture window (odd, >= 3)")
+      ->check(CLI::Range(3, 99));
   app.add_option("--rounds", options.dynamic_rounds, "dynamic: binary-search rounds")->check(CLI::Range(1, 16));
   app.add_option("--geo-pixel-thres", options.geo_pixel_thres, "fixed: max reprojection error (px)");
   app.add_option("--geo-depth-thres", options.geo_depth_thres, "fixed: max relative depth error");

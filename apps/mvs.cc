@@ -82,9 +82,11 @@ void AddFusionOptions(CLI::App* cmd, FusionFlags& flags, fusion::FusionOptions& 
                   "0 = off for --dtu, as the authors')")
       ->check(CLI::Range(0.0, 0.999));
   cmd->add_option("--min-texture", flags.limits.min_texture,
-                  "drop pixels whose image is flat: grey-level deviation over 7x7 below this (default 1 for a "
+                  "drop pixels whose image is flat: grey-level deviation over --texture-window below this (default 1 for a "
                   "COLMAP workspace, 0 = off for --dtu)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--texture-window", fusion.texture_window, "side of the --min-texture window (odd, >= 3)")
+      ->check(CLI::Range(3, 99));
   cmd->add_option("--geo-pixel-thres", fusion.geo_pixel_thres, "fixed mode: max reprojection error (px)");
   cmd->add_option("--geo-depth-thres", fusion.geo_depth_thres, "fixed mode: max relative depth error");
   cmd->add_option("--geo-mask-thres", fusion.geo_mask_thres, "fixed mode: min consistent source views");

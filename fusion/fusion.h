@@ -95,10 +95,10 @@ struct FusionOptions {
   // > 0: after the geometric (and confidence) test, also drop pixels whose reference image is flat:
   // the standard deviation of its grey levels (0-255, at the depth map's size) over a
   // texture_window x texture_window neighbourhood is below this. Such pixels carry no matching
-  // signal (the black cloth behind the Middlebury temple: two thirds of each view have a deviation
-  // below 1), so their depths are guesses. 0: off (the authors'). >= 0.
+  // signal (the black backdrop of the Middlebury temple: two thirds of each view have a 15x15
+  // deviation below 1), so their depths are guesses. 0: off (the authors'). >= 0.
   double min_texture = 0;
-  int texture_window = 7;  // odd, >= 3
+  int texture_window = 15;  // odd, >= 3
 
   // Sources used per reference view, in pair order. The dynamic filter is defined for at most 10
   // (the authors' code crashes beyond); longer lists are cut to the first max_source_views with a
@@ -136,8 +136,10 @@ struct FusionOptions {
 // instead of 100x), a pixel must also have confidence > 0.9, and its image must not be flat to within
 // one grey level (min_texture; the temple's black backdrop). Measured (data/README.md, MVS card): on
 // the real statue and the temple ring the cloud goes from clutter to a clean object; on the synthetic
-// demo with ground truth, F-score at 0.05 falls from 61.3% to 56.7% in one COLMAP run (precision
-// 89.1% -> 92.6%, recall 46.8% -> 40.8%) and from 65.5% to 64.1% in another.
+// demo with ground truth, F-score at 0.05 falls from 61.3% to 56.8% in one COLMAP run (precision
+// 89.1% -> 92.8%, recall 46.8% -> 40.9%) and from 65.5% to 64.3% in another. The texture window is
+// 15x15 so that it sees the edges of small flat-coloured patches (a 7x7 one punched holes in the
+// demo floor's discs), while large flat areas like the temple's backdrop still fail it.
 struct RealSceneFusionDefaults {
   static constexpr double kMinLogScale = -0.5;
   static constexpr double kMinConfidence = 0.9;

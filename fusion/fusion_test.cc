@@ -418,6 +418,7 @@ TEST(Fusion, FlatImageRegionsFailTheTextureTest) {
   FusionOptions options = Quiet();
   options.mode = FusionMode::kFixed;
   options.geo_mask_thres = 4;  // kept: x, y in [3, kW - 4] x [3, kH - 4]
+  options.texture_window = 7;
   const FusionSummary plain = RunFusion(input, options, dir + "/plain");
   EXPECT_EQ(plain.views[0].kept, (kW - 6) * (kH - 6));
   options.min_texture = 1.0;
