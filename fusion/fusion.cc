@@ -199,7 +199,7 @@ struct ViewPassResult {
   int64_t kept = 0;      // pixels kept (fused)
   int64_t geo_kept = 0;  // pixels passing the geometric test (what the dynamic search counts)
   cv::Mat mask;      // CV_8UC1 0/1 final mask = fused pixels (kOutput)
-  cv::Mat geo_mask;  // CV_8UC1 0/1 geometric test alone (differs from mask only with confidence)
+  cv::Mat geo_mask;  // CV_8UC1 0/1 geometric test alone (differs from mask by the confidence and texture tests)
   cv::Mat depth;  // CV_64FC1 fused depth where mask (kOutput)
   cv::Mat colors;  // CV_8UC3 RGB reference colours at the depth size (kOutput)
 };
@@ -229,7 +229,8 @@ class Fuser {
   void EmitView(int index, const ViewPassResult& pass, io::PointCloud* cloud, const std::string& mask_dir);
   // The reference colours at `size`; grey (and *ok false) where the image fails to decode.
   cv::Mat LoadColors(int index, cv::Size size, bool* ok) const;
-  // Runs kind over all reference views; returns the kept ratio per reference view (in order).
+  // Runs kind over all reference views; returns the ratio of pixels passing the geometric test per
+  // reference view (in order), which is what the dynamic search compares with its target.
   std::vector<double> Pass(PassKind kind, const DynamicThresholds* thresholds, const DynamicGrid* grid,
                            std::vector<std::vector<int64_t>>* histograms, FusionResult* result,
                            const std::string& mask_dir);
@@ -552,14 +553,13 @@ FusionResult Fuser::Run(const std::string& mask_dir) {
   summary.num_reference_views = static_cast<int>(references_.size());
   LOG_INFO << "Fusing " << references_.size() << " reference views (" << input_.views.size() << " views)";
 
-  std::vector<double> ratios;
   if (options_.mode == FusionMode::kFixed) {
-    ratios = Pass(PassKind::kOutput, nullptr, nullptr, nullptr, &result, mask_dir);
+    Pass(PassKind::kOutput, nullptr, nullptr, nullptr, &result, mask_dir);
   } else if (options_.dynamic_log_scale) {
     summary.dynamic_search = "given";
     summary.log_scale = *options_.dynamic_log_scale;
     const DynamicThresholds thresholds = MakeDynamicThresholds(summary.log_scale);
-    ratios = Pass(PassKind::kOutput, &thresholds, nullptr, nullptr, &result, mask_dir);
+    const std::vector<double> ratios = Pass(PassKind::kOutput, &thresholds, nullptr, nullptr, &result, mask_dir);
     summary.rounds.push_back({summary.log_scale, MeanRatio(ratios)});
   } else if (options_.dynamic_search == DynamicSearch::kRecompute) {
     summary.dynamic_search = "recompute";
@@ -568,7 +568,8 @@ FusionResult Fuser::Run(const std::string& mask_dir) {
       const double t = (left + right) / 2;
       const DynamicThresholds thresholds = MakeDynamicThresholds(t);
       const bool last = round + 1 == options_.dynamic_rounds;
-      ratios = Pass(last ? PassKind::kOutput : PassKind::kCount, &thresholds, nullptr, nullptr, &result, mask_dir);
+      const std::vector<double> ratios =
+          Pass(last ? PassKind::kOutput : PassKind::kCount, &thresholds, nullptr, nullptr, &result, mask_dir);
       const double mean = MeanRatio(ratios);
       summary.rounds.push_back({t, mean});
       LOG_INFO << "Dynamic search round " << round + 1 << ": t = " << t << ", mean kept ratio " << mean;
@@ -610,7 +611,7 @@ FusionResult Fuser::Run(const std::string& mask_dir) {
     }
     summary.log_scale = grid.LogScale(final_k);
     const DynamicThresholds thresholds = MakeDynamicThresholds(summary.log_scale);
-    ratios = Pass(PassKind::kOutput, &thresholds, nullptr, nullptr, &result, mask_dir);
+    Pass(PassKind::kOutput, &thresholds, nullptr, nullptr, &result, mask_dir);
     for (size_t v = 0; v < references_.size(); ++v) {
       const int index = references_[v];
       if (stats_[index].geo_kept != histograms[v][final_k]) {
@@ -621,7 +622,7 @@ FusionResult Fuser::Run(const std::string& mask_dir) {
       }
     }
   }
-  std::vector<double> kept_ratios;  // = ratios unless a confidence test dropped pixels
+  std::vector<double> kept_ratios;  // after every test (the search's ratios count the geometric test alone)
   for (int index : references_) kept_ratios.push_back(stats_[index].kept_ratio);
   summary.mean_kept_ratio = kept_ratios.empty() ? 0 : MeanRatio(kept_ratios);
   summary.views = stats_;
