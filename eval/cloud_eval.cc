@@ -16,13 +16,6 @@
 namespace igev::eval {
 namespace {
 
-void CheckFinite(const std::vector<Eigen::Vector3d>& points, const std::string& source) {
-  if (points.empty()) THROW_DATA_ERROR(source) << "the cloud has no points";
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!points[i].allFinite()) THROW_DATA_ERROR(source) << "non-finite point " << i << ": " << points[i].transpose();
-  }
-}
-
 std::vector<Eigen::Vector3d> Thinned(const std::vector<Eigen::Vector3d>& points, const CloudEvalOptions& options) {
   if (options.resolution <= 0) return points;
   const std::vector<uint32_t> keep = GreedyRadiusThinning(points, options.resolution, options.num_threads);
@@ -66,8 +59,8 @@ CloudEvalMetrics EvaluateCloud(const std::vector<Eigen::Vector3d>& prediction,
                                const std::string& prediction_source, const std::string& ground_truth_source,
                                CloudEvalDetails* details) {
   options.Check();
-  CheckFinite(prediction, prediction_source);
-  CheckFinite(ground_truth, ground_truth_source);
+  CheckEvaluatedCloud(prediction, prediction_source, "prediction");
+  CheckEvaluatedCloud(ground_truth, ground_truth_source, "ground-truth");
   CloudEvalMetrics m;
   m.num_prediction = prediction.size();
   m.num_ground_truth = ground_truth.size();

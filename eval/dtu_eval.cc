@@ -170,12 +170,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
                                  DtuEvalDetails* details) {
   options.Check();
   const std::string scan_name = "scan " + std::to_string(gt.scan);
-  if (prediction.empty()) THROW_DATA_ERROR(source) << "the prediction has no points";
-  for (size_t i = 0; i < prediction.size(); ++i) {
-    if (!prediction[i].allFinite()) {
-      THROW_DATA_ERROR(source) << "non-finite prediction point " << i << ": " << prediction[i].transpose();
-    }
-  }
+  CheckEvaluatedCloud(prediction, source, "prediction");
   THROW_CHECK(!gt.stl_points.empty()) << scan_name << ": no STL points";
   const DtuObsMask& obs = gt.obs_mask;
   THROW_CHECK_EQ(obs.mask.size(), static_cast<size_t>(obs.dims.cast<int64_t>().prod())) << scan_name;

@@ -366,6 +366,15 @@ std::vector<double> NearestNeighborIndex::Distances(const std::vector<Eigen::Vec
   return distances;
 }
 
+void CheckEvaluatedCloud(const std::vector<Eigen::Vector3d>& points, const std::string& source, const std::string& what) {
+  if (points.empty()) THROW_DATA_ERROR(source) << "the " << what << " has no points";
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite()) {
+      THROW_DATA_ERROR(source) << "non-finite " << what << " point " << i << ": " << points[i].transpose();
+    }
+  }
+}
+
 std::vector<Eigen::Vector3d> ToDoublePoints(const std::vector<Eigen::Vector3f>& points) {
   std::vector<Eigen::Vector3d> out(points.size());
   for (size_t i = 0; i < points.size(); ++i) out[i] = points[i].cast<double>();

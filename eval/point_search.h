@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace igev::eval {
@@ -46,6 +47,10 @@ class NearestNeighborIndex {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Throws DataError naming `source` if `points` is empty ("the <what> has no points") or holds a
+// non-finite point ("non-finite <what> point <i>: x y z").
+void CheckEvaluatedCloud(const std::vector<Eigen::Vector3d>& points, const std::string& source, const std::string& what);
 
 // Small helpers of the evaluations (non-empty inputs):
 std::vector<Eigen::Vector3d> ToDoublePoints(const std::vector<Eigen::Vector3f>& points);
