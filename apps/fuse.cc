@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "apps/fusion_limit_flags.h"
 #include "fusion/fusion.h"
 #include "fusion/meshing.h"
 #include "io/base/check.h"
@@ -55,17 +56,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"one-pass", "recompute"}));
   app.add_option("--log-scale", log_scale, "dynamic: use this t = log10 threshold scale, no search");
   app.add_option("--target-ratio", options.dynamic_target_ratio, "dynamic: mean kept-pixel ratio of the search");
-  app.add_option("--min-log-scale", limits.min_log_scale,
-                 "dynamic: lowest t of the search (default -0.5 for --workspace, the authors' -2 for --scan)");
-  app.add_option("--min-confidence", limits.min_confidence,
-                 "dynamic: also drop pixels of confidence <= this (default 0.9 for --workspace, 0 = off for --scan)")
-      ->check(CLI::Range(0.0, 0.999));
-  app.add_option("--min-texture", limits.min_texture,
-                 "drop pixels whose image is flat: grey-level deviation over --texture-window below this (default 1 for "
-                 "--workspace, 0 = off for --scan)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--texture-window", options.texture_window, "side of the --min-texture window (odd, >= 3)")
-      ->check(CLI::Range(3, 99));
+  apps::AddFusionLimitOptions(&app, &limits, &options.texture_window, "--workspace", "--scan");
   app.add_option("--rounds", options.dynamic_rounds, "dynamic: binary-search rounds")->check(CLI::Range(1, 16));
   app.add_option("--geo-pixel-thres", options.geo_pixel_thres, "fixed: max reprojection error (px)");
   app.add_option("--geo-depth-thres", options.geo_depth_thres, "fixed: max relative depth error");

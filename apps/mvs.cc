@@ -12,6 +12,7 @@
 #include <limits>
 
 #include "apps/app_util.h"
+#include "apps/fusion_limit_flags.h"
 #include "fusion/fusion.h"
 #include "fusion/meshing.h"
 #include "io/base/check.h"
@@ -74,19 +75,7 @@ struct FusionFlags {
 void AddFusionOptions(CLI::App* cmd, FusionFlags& flags, fusion::FusionOptions& fusion) {
   cmd->add_option("--fusion", flags.mode, "dynamic (the authors' filter_depth search) | fixed")
       ->check(CLI::IsMember({"dynamic", "fixed"}));
-  cmd->add_option("--min-log-scale", flags.limits.min_log_scale,
-                  "dynamic: lowest t of the threshold search, i.e. loosen at most 10^-t times the authors' base "
-                  "tolerances (default -0.5 for a COLMAP workspace, the authors' -2 for --dtu)");
-  cmd->add_option("--min-confidence", flags.limits.min_confidence,
-                  "dynamic: also drop pixels of confidence <= this (default 0.9 for a COLMAP workspace, "
-                  "0 = off for --dtu, as the authors')")
-      ->check(CLI::Range(0.0, 0.999));
-  cmd->add_option("--min-texture", flags.limits.min_texture,
-                  "drop pixels whose image is flat: grey-level deviation over --texture-window below this (default 1 for a "
-                  "COLMAP workspace, 0 = off for --dtu)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--texture-window", fusion.texture_window, "side of the --min-texture window (odd, >= 3)")
-      ->check(CLI::Range(3, 99));
+  apps::AddFusionLimitOptions(cmd, &flags.limits, &fusion.texture_window, "a COLMAP workspace", "--dtu");
   cmd->add_option("--geo-pixel-thres", fusion.geo_pixel_thres, "fixed mode: max reprojection error (px)");
   cmd->add_option("--geo-depth-thres", fusion.geo_depth_thres, "fixed mode: max relative depth error");
   cmd->add_option("--geo-mask-thres", fusion.geo_mask_thres, "fixed mode: min consistent source views");
