@@ -156,6 +156,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"exhaustive", "sequential"}));
   run->add_option("--camera-model", colmap_options.camera_model, "COLMAP camera model for the images");
   run->add_option("--sift-max-image-size", colmap_options.sift_max_image_size, "SIFT extraction image size");
+  run->add_option("--sfm-attempts", colmap_options.sfm_attempts,
+                  "COLMAP matching + mapping runs; the model with the most registered images, then the most "
+                  "3-D points, is kept (COLMAP's matches differ from run to run)")
+      ->check(CLI::Range(1, 20));
   run->add_flag("--no-mesh", no_mesh, "Stop after fusion");
   run->add_option("--mesh-depth", mesh_options.depth, "Poisson octree depth");
   run->add_option("--mesh-trim", mesh_options.density_quantile, "Poisson density trimming quantile");

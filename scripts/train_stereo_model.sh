@@ -21,8 +21,8 @@
 # add its number to the board stages' case pattern below).
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
-# STAGE (1 to 6: which training set, default 1), INIT (start from these weights, fresh optimiser;
-# replaces the warm start), SEED (training seed, default 2026, 2028, ..., 2032 in stages 1 to 6),
+# STAGE (1 to 7: which training set, default 1), INIT (start from these weights, fresh optimiser;
+# replaces the warm start), SEED (training seed, default 2026, 2028, ..., 2033 in stages 1 to 7),
 # THREADS (default 1: with
 # other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
 # full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
@@ -50,7 +50,10 @@ case "$STAGE" in
   # scenes 100 to 100 * N - 1, default seed 2026 + N.
   2|3|4|5|6) SEED=${SEED:-$((2026 + STAGE))}
            scenes=(--first-scene 100 --num-scenes $((100 * (STAGE - 1))) --slanted-planes 3); train_set=stereo_boards ;;
-  *) echo "train_stereo_model: STAGE must be 1 to 6, not '$STAGE'" >&2; exit 1 ;;
+  # Stage 7 trains on 200 fresh board scenes (600-799) alone, in their own folder: they come from the
+  # same generator as 100-599, so they serve as well and a new machine need not render those again.
+  7) SEED=${SEED:-2033}; scenes=(--first-scene 600 --num-scenes 200 --slanted-planes 3); train_set=stereo_boards_600 ;;
+  *) echo "train_stereo_model: STAGE must be 1 to 7, not '$STAGE'" >&2; exit 1 ;;
 esac
 start=()
 if [ -n "$INIT" ]; then

@@ -108,6 +108,10 @@ void GenerateDemoScene(const DemoSceneOptions& options) {
   for (const auto& sub : {"images", "cams", "depth_gt", "sparse_gt"}) CreateDirs(JoinPath(out, sub));
   TextureBankOptions texture_options;
   texture_options.texture_dir = options.texture_dir;
+  // Texture side: the largest power of two up to 512 that is not wider than the image, so texels per
+  // pixel stay alike and small test renders do not pay for the 8 x 8 patchwork floor at full size.
+  texture_options.size = 512;
+  while (texture_options.size > 64 && texture_options.size > options.width) texture_options.size /= 2;
   TextureBank bank(texture_options);
   const Rng root(options.seed);
   Rng scene_rng = root.Fork(1);
@@ -118,6 +122,9 @@ void GenerateDemoScene(const DemoSceneOptions& options) {
   scene_options.max_walls = 2;
   scene_options.min_object_size = 0.25f;
   scene_options.max_object_size = 0.8f;
+  // No repeated tiles: real surfaces do not repeat, and tiles defeat COLMAP (TabletopSceneOptions).
+  scene_options.single_tile = true;
+  scene_options.backdrop_patches = 8;  // 8 x 8 textures of 512 over the floor: 180-440 texels per unit
   const Eigen::Matrix3d K = IntrinsicsFromFov(options.width, options.height, 55);
   const double cluster = scene_options.cluster_radius + 0.5 * scene_options.max_object_size;
   const double distance = cluster / std::tan(std::atan(0.5 * options.height / K(1, 1))) * 0.95;

@@ -155,6 +155,70 @@ TEST(TabletopScene, MinWallsPutAWallOnEverySide) {
   EXPECT_FALSE(options.Check());
 }
 
+// single_tile: no surface holds more than one tile of its texture, and the floor and walls carry
+// patchworks of distinct patches; the default options draw exactly what they drew before.
+TEST(TabletopScene, SingleTileSurfacesDoNotRepeatTheirTexture) {
+  TextureBankOptions texture_options;
+  texture_options.size = 32;
+  TabletopSceneOptions options;
+  options.min_objects = options.max_objects = 12;
+  options.min_walls = options.max_walls = 2;
+  options.single_tile = true;
+  options.backdrop_patches = 4;
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    TextureBank bank(texture_options);
+    Rng rng(seed);
+    const Scene scene = GenerateTabletopScene(options, bank, rng);
+    ASSERT_EQ(scene.objects.size(), 1u + 2u + 12u);
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+      const SceneObject& object = scene.objects[i];
+      const float size = static_cast<float>(object.texture->size());
+      // The extent the texture spans: the largest side of the object's bounding box.
+      Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
+      for (const auto& v : object.mesh.vertices) {
+        lo = lo.cwiseMin(v);
+        hi = hi.cwiseMax(v);
+      }
+      const float extent = (hi - lo).maxCoeff();
+      const bool loop = object.mapping == TextureMapping::kSpherical || object.mapping == TextureMapping::kCylindrical ||
+                        object.mapping == TextureMapping::kToroidal;
+      if (loop) {
+        // One repeat around the loop (procedural textures wrap without a mirror).
+        const float circumference = 2 * static_cast<float>(M_PI) *
+                                    (object.mapping == TextureMapping::kToroidal ? object.major_radius : object.radius);
+        EXPECT_NEAR(object.texels_per_unit.x() * circumference, size, 1e-3f * size) << "object " << i;
+      } else {
+        EXPECT_LE(object.texels_per_unit.maxCoeff() * extent, size * 1.0001f) << "object " << i << " repeats its tile";
+      }
+      if (i == 0) EXPECT_EQ(object.texture->name(), "patchwork4");
+      if (i == 1 || i == 2) EXPECT_EQ(object.texture->name(), "patchwork2");
+    }
+    // The floor's patches are different textures, not copies of one.
+    const cv::Mat& floor = scene.objects[0].texture->level(0);
+    ASSERT_EQ(floor.rows, 4 * 32);
+    EXPECT_GT(cv::norm(floor(cv::Rect(0, 0, 32, 32)), floor(cv::Rect(32, 0, 32, 32)), cv::NORM_L1), 1.0);
+  }
+  // Without it (the training sets) tiles repeat: on some surface of every scene here.
+  options.single_tile = false;
+  options.backdrop_patches = 0;
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    TextureBank bank(texture_options);
+    Rng rng(seed);
+    const Scene scene = GenerateTabletopScene(options, bank, rng);
+    EXPECT_NE(scene.objects[0].texture->name().rfind("patchwork", 0), 0u);
+    bool repeats = false;
+    for (const SceneObject& object : scene.objects) {
+      Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
+      for (const auto& v : object.mesh.vertices) {
+        lo = lo.cwiseMin(v);
+        hi = hi.cwiseMax(v);
+      }
+      repeats |= object.texels_per_unit.maxCoeff() * (hi - lo).maxCoeff() > 1.5f * object.texture->size();
+    }
+    EXPECT_TRUE(repeats) << "seed " << seed;
+  }
+}
+
 TEST(Renderer, RendersVgaViewFast) {
   TextureBank bank(TextureBankOptions{});
   Rng rng(7);

@@ -39,11 +39,17 @@ float QuantiseDensity(float density, float circumference, int texture_size, bool
   return repeats * texture_size / circumference;
 }
 
-void AssignTexture(SceneObject* object, float extent, TextureBank& bank, Rng& rng) {
-  object->texture = bank.Draw(rng);
+// single_tile: the tile covers 1 to 2.5 extents and closed loops hold the fewest repeats (see
+// TabletopSceneOptions::single_tile); the random draws are the same either way.
+// patches > 0: a patchwork texture (TextureBank::DrawPatchwork).
+void AssignTexture(SceneObject* object, float extent, TextureBank& bank, Rng& rng, bool single_tile = false,
+                   int patches = 0) {
+  object->texture = patches > 0 ? bank.DrawPatchwork(patches, rng) : bank.Draw(rng);
   const int size = object->texture->size();
   // One texture tile covers between 0.3 and 2.5 object extents: from fine to coarse detail.
-  const float density = static_cast<float>(size / (extent * rng.LogUniform(0.3, 2.5)));
+  const float density = static_cast<float>(size / (extent * rng.LogUniform(single_tile ? 1.0 : 0.3, 2.5)));
+  // Around a closed loop the fewest repeats QuantiseDensity allows (one, or two mirrored halves).
+  const float loop_density = single_tile ? 0.0f : density;
   object->texels_per_unit = Eigen::Vector2f::Constant(density);
   object->texture_angle = static_cast<float>(rng.Uniform(0, 2 * M_PI));
   object->texture_offset = Eigen::Vector2f(rng.Uniform(0, size), rng.Uniform(0, size));
@@ -55,12 +61,12 @@ void AssignTexture(SceneObject* object, float extent, TextureBank& bank, Rng& rn
     case TextureMapping::kSpherical:
     case TextureMapping::kCylindrical:
       object->texture_angle = 0;  // rotated coordinates would break the seam alignment
-      object->texels_per_unit.x() = QuantiseDensity(density, two_pi * object->radius, size, mirror);
+      object->texels_per_unit.x() = QuantiseDensity(loop_density, two_pi * object->radius, size, mirror);
       break;
     case TextureMapping::kToroidal:
       object->texture_angle = 0;
-      object->texels_per_unit.x() = QuantiseDensity(density, two_pi * object->major_radius, size, mirror);
-      object->texels_per_unit.y() = QuantiseDensity(density, two_pi * object->radius, size, mirror);
+      object->texels_per_unit.x() = QuantiseDensity(loop_density, two_pi * object->major_radius, size, mirror);
+      object->texels_per_unit.y() = QuantiseDensity(loop_density, two_pi * object->radius, size, mirror);
       break;
   }
 }
@@ -84,14 +90,16 @@ ShapeKind RandomShape(Rng& rng) {
 }
 
 SceneObject MakePlaneObject(float width, float height, const Eigen::Matrix3f& rotation,
-                            const Eigen::Vector3f& position, TextureBank& bank, Rng& rng) {
+                            const Eigen::Vector3f& position, TextureBank& bank, Rng& rng, bool single_tile = false,
+                            int patches = 0) {
   SceneObject object;
   object.shape = ShapeKind::kPlane;
   object.mesh = MakePlane(width, height);
   object.world_from_object = rotation;
   object.position = position;
   object.mapping = TextureMapping::kCube;
-  AssignTexture(&object, std::min(width, height) * static_cast<float>(rng.Uniform(0.1, 0.35)), bank, rng);
+  const float extent = std::min(width, height) * static_cast<float>(rng.Uniform(0.1, 0.35));
+  AssignTexture(&object, single_tile ? std::max(width, height) : extent, bank, rng, single_tile, patches);
   return object;
 }
 
@@ -114,7 +122,8 @@ size_t Scene::num_triangles() const {
   return n;
 }
 
-SceneObject RandomObject(ShapeKind shape, float min_size, float max_size, TextureBank& bank, Rng& rng) {
+SceneObject RandomObject(ShapeKind shape, float min_size, float max_size, TextureBank& bank, Rng& rng,
+                         bool single_tile) {
   THROW_CHECK(min_size > 0 && min_size <= max_size);
   const float s = static_cast<float>(rng.LogUniform(min_size, max_size * 1.000001));
   SceneObject object;
@@ -155,14 +164,14 @@ SceneObject RandomObject(ShapeKind shape, float min_size, float max_size, Textur
       THROW_CHECK(false) << "planes and rooms are not random objects";
   }
   object.world_from_object = RandomRotation(rng);
-  AssignTexture(&object, s, bank, rng);
+  AssignTexture(&object, s, bank, rng, single_tile);
   return object;
 }
 
 bool TabletopSceneOptions::Check() const {
   return min_objects >= 0 && min_objects <= max_objects && cluster_radius > 0 && min_object_size > 0 &&
          min_object_size <= max_object_size && floating_probability >= 0 && floating_probability <= 1 &&
-         floor_size > 2 * cluster_radius && min_walls >= 0 && min_walls <= max_walls && max_walls <= 4 && scale > 0;
+         floor_size > 2 * cluster_radius && backdrop_patches >= 0 && min_walls >= 0 && min_walls <= max_walls && max_walls <= 4 && scale > 0;
 }
 
 Scene GenerateTabletopScene(const TabletopSceneOptions& options, TextureBank& bank, Rng& rng) {
@@ -170,7 +179,8 @@ Scene GenerateTabletopScene(const TabletopSceneOptions& options, TextureBank& ba
   Scene scene;
   const float half = 0.5f * options.floor_size;
   scene.objects.push_back(MakePlaneObject(options.floor_size, options.floor_size, Eigen::Matrix3f::Identity(),
-                                          Eigen::Vector3f::Zero(), bank, rng));
+                                          Eigen::Vector3f::Zero(), bank, rng, options.single_tile,
+                                          options.backdrop_patches));
   const int walls = rng.UniformInt(options.min_walls, options.max_walls);
   const double first_azimuth = rng.Uniform(0, 2 * M_PI);
   for (int w = 0; w < walls; ++w) {
@@ -181,11 +191,13 @@ Scene GenerateTabletopScene(const TabletopSceneOptions& options, TextureBank& ba
     const Eigen::Vector3f along = out.cross(Eigen::Vector3f::UnitZ());
     const Eigen::Matrix3f rotation = FrameFromAxes(along, Eigen::Vector3f::UnitZ());
     scene.objects.push_back(MakePlaneObject(options.floor_size, height, rotation,
-                                            out * half + Eigen::Vector3f(0, 0, 0.5f * height), bank, rng));
+                                            out * half + Eigen::Vector3f(0, 0, 0.5f * height), bank, rng,
+                                            options.single_tile, (options.backdrop_patches + 1) / 2));
   }
   const int n = rng.UniformInt(options.min_objects, options.max_objects);
   for (int i = 0; i < n; ++i) {
-    SceneObject object = RandomObject(RandomShape(rng), options.min_object_size, options.max_object_size, bank, rng);
+    SceneObject object = RandomObject(RandomShape(rng), options.min_object_size, options.max_object_size, bank, rng,
+                                      options.single_tile);
     const double r = options.cluster_radius * std::sqrt(rng.Uniform());
     const double phi = rng.Uniform(0, 2 * M_PI);
     float min_z = 1e30f;

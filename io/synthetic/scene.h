@@ -76,7 +76,9 @@ struct Scene {
 
 // A random object of the given shape with a size drawn in [min_size, max_size] (largest extent),
 // a random orientation, a texture from `bank` and a random texture density and tint.
-SceneObject RandomObject(ShapeKind shape, float min_size, float max_size, TextureBank& bank, Rng& rng);
+// single_tile: as TabletopSceneOptions::single_tile.
+SceneObject RandomObject(ShapeKind shape, float min_size, float max_size, TextureBank& bank, Rng& rng,
+                         bool single_tile = false);
 
 struct TabletopSceneOptions {
   int min_objects = 10;  // objects on and above the floor
@@ -91,6 +93,16 @@ struct TabletopSceneOptions {
   int min_walls = 0;
   int max_walls = 2;
   float scale = 1.0f;                    // multiplies every length
+  // Real surfaces do not repeat their pattern, and repeated tiles give SIFT false matches that pass
+  // COLMAP's verification (the demo scene with tiles: 77 of its 120 view pairs verified on mostly
+  // false matches, and a third to a half of COLMAP runs placed a camera wrongly). With single_tile
+  // no surface shows more than one tile of its texture: a tile spans 1 to 2.5 extents (a plane's
+  // extent is its larger side) and closed loops hold the fewest repeats. The training sets keep tiles.
+  bool single_tile = false;
+  // Floor and walls: 0 = one texture draw; k > 0 = a k x k patchwork of independent textures on the
+  // floor and (k+1)/2 squared on the walls, which are seen from further away (TextureBank::DrawPatchwork),
+  // so that with single_tile one tile over the whole floor keeps its detail.
+  int backdrop_patches = 0;
 
   bool Check() const;
 };

@@ -416,6 +416,22 @@ std::shared_ptr<const Texture> TextureBank::DrawProcedural(Rng& rng) {
                                    "procedural" + std::to_string(static_cast<int>(kind)));
 }
 
+std::shared_ptr<const Texture> TextureBank::DrawPatchwork(int patches_per_side, Rng& rng) {
+  const int size = options_.size;
+  THROW_CHECK(patches_per_side >= 1 && IsPowerOfTwo(patches_per_side * size)) << "patchwork of " << patches_per_side;
+  cv::Mat patchwork(patches_per_side * size, patches_per_side * size, CV_8UC3);
+  for (int row = 0; row < patches_per_side; ++row) {
+    for (int col = 0; col < patches_per_side; ++col) {
+      // Not the periodic kinds (checkers, stripes): the patchwork is there to have no repeats.
+      static const ProceduralKind kKinds[] = {ProceduralKind::kNoise, ProceduralKind::kVoronoi, ProceduralKind::kBlobs,
+                                              ProceduralKind::kMarble};
+      const ProceduralKind kind = kKinds[rng.UniformInt(0, 3)];
+      GenerateProceduralTexture(kind, size, rng).copyTo(patchwork(cv::Rect(col * size, row * size, size, size)));
+    }
+  }
+  return std::make_shared<Texture>(patchwork, false, "patchwork" + std::to_string(patches_per_side));
+}
+
 const cv::Mat* TextureBank::LoadPhoto(size_t index) {
   auto it = photo_cache_.find(index);
   if (it != photo_cache_.end()) return &it->second;

@@ -1,7 +1,8 @@
 # igev_mvs_scene: torch-free MVS problem set-up (view selection, depth ranges, running COLMAP).
 igev_add_library(NAME igev_mvs_scene
   SRCS view_selection.h view_selection.cc colmap_runner.h colmap_runner.cc mvs_scene.h mvs_scene.cc depth_outputs.h depth_outputs.cc fusion_bridge.h fusion_bridge.cc
-  PUBLIC_LINK_LIBS igev_io igev_fusion igev_base)
+  PUBLIC_LINK_LIBS igev_io igev_fusion igev_base
+  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
 igev_add_test(NAME mvs_view_selection_test CTEST_NAME mvs/view_selection_test
   SRCS view_selection_test.cc LINK_LIBS igev_mvs_scene)
 
@@ -12,3 +13,5 @@ igev_add_library(NAME igev_mvs_pipeline
   PRIVATE_LINK_LIBS igev_state_dict nlohmann_json::nlohmann_json)
 igev_add_test(NAME mvs_pipeline_test CTEST_NAME mvs/pipeline_test LABELS data
   SRCS pipeline_test.cc LINK_LIBS igev_mvs_pipeline igev_mvs_scene igev_synthetic igev_fusion)
+igev_add_test(NAME mvs_colmap_runner_test CTEST_NAME mvs/colmap_runner_test
+  SRCS colmap_runner_test.cc LINK_LIBS igev_mvs_scene igev_synthetic nlohmann_json::nlohmann_json)

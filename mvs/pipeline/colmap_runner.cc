@@ -6,12 +6,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
@@ -38,20 +41,11 @@ std::string LogTail(const std::string& log_path, int lines) {
   return out;
 }
 
-// Number of registered images of a mapper model folder (0 if unreadable).
-size_t RegisteredImages(const std::string& model_dir) {
-  try {
-    return io::ReadSparseModel(model_dir).images.size();
-  } catch (const std::exception&) {
-    return 0;
-  }
-}
-
 }  // namespace
 
 bool ColmapOptions::Check() const {
   return !colmap_binary.empty() && (matcher == "exhaustive" || matcher == "sequential") && sift_max_image_size > 0 &&
-         sift_max_num_features > 0 && !camera_model.empty();
+         sift_max_num_features > 0 && !camera_model.empty() && sfm_attempts >= 1;
 }
 
 int RunProcess(const std::vector<std::string>& argv, const std::string& log_path) {
@@ -88,6 +82,110 @@ bool ColmapAvailable(const std::string& colmap_binary) {
   }
 }
 
+SparseModelSummary SummarizeSparseModel(const std::string& model_dir, int attempt) {
+  SparseModelSummary summary;
+  summary.path = model_dir;
+  summary.attempt = attempt;
+  try {
+    const io::SparseModel model = io::ReadSparseModel(model_dir);
+    summary.registered_images = model.images.size();
+    summary.points = model.points3D.size();
+    double error = 0, track = 0;
+    for (const auto& [id, point] : model.points3D) {
+      error += point.error;
+      track += static_cast<double>(point.track.size());
+    }
+    if (summary.points > 0) {
+      summary.mean_reprojection_error = error / static_cast<double>(summary.points);
+      summary.mean_track_length = track / static_cast<double>(summary.points);
+    }
+  } catch (const std::exception& e) {
+    LOG_WARNING << "cannot read mapper model " << model_dir << ": " << e.what();
+    summary.registered_images = 0;
+  }
+  return summary;
+}
+
+int ChooseSparseModel(const std::vector<SparseModelSummary>& candidates) {
+  int best = -1;
+  for (int i = 0; i < static_cast<int>(candidates.size()); ++i) {
+    const SparseModelSummary& c = candidates[i];
+    if (c.registered_images == 0) continue;
+    if (best < 0) {
+      best = i;
+      continue;
+    }
+    const SparseModelSummary& b = candidates[best];
+    if (std::make_tuple(c.registered_images, c.points, -c.mean_reprojection_error) >
+        std::make_tuple(b.registered_images, b.points, -b.mean_reprojection_error)) {
+      best = i;
+    }
+  }
+  return best;
+}
+
+namespace {
+
+std::string StepMarker(const std::string& logs, const std::string& name) {
+  return JoinPath(logs, "colmap_" + name + ".done");
+}
+bool StepDone(const std::string& logs, const std::string& name) { return FileExists(StepMarker(logs, name)); }
+
+// Runs one COLMAP step unless its marker says a previous run finished it; throws on failure.
+void RunColmapStep(const std::string& logs, const std::string& name, const std::vector<std::string>& argv,
+                   bool overwrite) {
+  const std::string marker = StepMarker(logs, name);
+  const std::string log_path = JoinPath(logs, "colmap_" + name + ".log");
+  if (!overwrite && FileExists(marker)) {
+    LOG_INFO << "COLMAP " << name << ": already done (" << marker << "), skipping";
+    return;
+  }
+  LOG_INFO << "COLMAP " << name << " (log: " << log_path << ")";
+  Timer step_timer;
+  fs::remove(log_path);
+  const int rc = RunProcess(argv, log_path);
+  if (rc != 0) {
+    throw Error("COLMAP " + name + " failed with exit code " + std::to_string(rc) + "; last lines of " + log_path +
+                ":\n" + LogTail(log_path, 15));
+  }
+  LOG_INFO << "COLMAP " << name << " done in " << FormatDuration(step_timer.ElapsedSeconds());
+  WriteFileAtomically(marker, [](std::ostream& out) { out << "ok\n"; }, false);
+}
+
+// The mapper model folders (0, 1, ...) under `dir`.
+std::vector<std::string> ModelFolders(const std::string& dir) {
+  std::vector<std::string> folders;
+  if (!DirExists(dir)) return folders;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_directory() && !name.empty() &&
+        std::all_of(name.begin(), name.end(), [](unsigned char ch) { return std::isdigit(ch); })) {
+      folders.push_back(entry.path().string());
+    }
+  }
+  std::sort(folders.begin(), folders.end());
+  return folders;
+}
+
+void WriteModelChoice(const std::string& path, const std::vector<SparseModelSummary>& candidates, int chosen) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const SparseModelSummary& c : candidates) {
+    list.push_back({{"path", c.path},
+                    {"attempt", c.attempt},
+                    {"registered_images", c.registered_images},
+                    {"points", c.points},
+                    {"mean_reprojection_error_px", c.mean_reprojection_error},
+                    {"mean_track_length", c.mean_track_length}});
+  }
+  const nlohmann::json doc = {{"chosen", candidates[chosen].path},
+                              {"rule", "most registered images, then most 3-D points, then lowest mean "
+                                       "reprojection error"},
+                              {"candidates", list}};
+  WriteFileAtomically(path, [&](std::ostream& out) { out << doc.dump(2) << "\n"; }, false);
+}
+
+}  // namespace
+
 std::string RunColmapSparse(const std::string& image_dir, const std::string& workspace, const ColmapOptions& options) {
   THROW_CHECK(options.Check()) << "invalid COLMAP options";
   if (!DirExists(image_dir)) THROW_DATA_ERROR(image_dir) << "image folder does not exist";
@@ -105,75 +203,94 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
   CreateDirs(logs);
   CreateDirs(distorted);
   const std::string threads = std::to_string(options.num_threads);
-
-  struct Step {
-    std::string name;
-    std::vector<std::string> argv;
-  };
-  std::vector<Step> steps;
-  steps.push_back({"feature_extractor",
-                   {options.colmap_binary, "feature_extractor", "--database_path", database, "--image_path", image_dir,
-                    "--ImageReader.camera_model", options.camera_model, "--ImageReader.single_camera",
-                    options.single_camera ? "1" : "0", "--SiftExtraction.use_gpu", "0", "--SiftExtraction.num_threads",
-                    threads, "--SiftExtraction.max_image_size", std::to_string(options.sift_max_image_size),
-                    "--SiftExtraction.max_num_features", std::to_string(options.sift_max_num_features)}});
-  steps.push_back({options.matcher + "_matcher",
-                   {options.colmap_binary, options.matcher + "_matcher", "--database_path", database,
-                    "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads", threads}});
-  steps.push_back({"mapper",
-                   {options.colmap_binary, "mapper", "--database_path", database, "--image_path", image_dir,
-                    "--output_path", distorted, "--Mapper.num_threads", threads}});
-
+  const std::string matcher = options.matcher + "_matcher";
   Timer total;
-  for (size_t i = 0; i < steps.size() + 1; ++i) {
-    const bool undistort = i == steps.size();
-    const std::string name = undistort ? "image_undistorter" : steps[i].name;
-    const std::string marker = JoinPath(logs, "colmap_" + name + ".done");
-    const std::string log_path = JoinPath(logs, "colmap_" + name + ".log");
-    if (!options.overwrite && FileExists(marker)) {
-      LOG_INFO << "COLMAP " << name << ": already done (" << marker << "), skipping";
-      continue;
+
+  const bool extract = options.overwrite || !StepDone(logs, "feature_extractor");
+  if (extract) {
+    // A fresh feature extraction needs a fresh database (COLMAP would append to a stale one), and
+    // every later step must run again on it.
+    fs::remove(database);
+    for (const auto& entry : fs::directory_iterator(logs)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind("colmap_", 0) == 0 && entry.path().extension() == ".done") fs::remove(entry.path());
     }
-    if (options.overwrite || i == 0) {
-      // A fresh feature extraction needs a fresh database (COLMAP would append to a stale one).
-      if (i == 0) fs::remove(database);
-    }
-    std::vector<std::string> argv;
-    if (undistort) {
-      // Pick the model with the most registered images (the mapper may split a scene).
-      std::string best;
-      size_t best_count = 0;
-      for (const auto& entry : fs::directory_iterator(distorted)) {
-        if (!entry.is_directory()) continue;
-        const size_t count = RegisteredImages(entry.path().string());
-        if (count > best_count) {
-          best_count = count;
-          best = entry.path().string();
-        }
-      }
-      if (best.empty()) {
-        throw Error("COLMAP mapper registered no images from " + image_dir + " (see " +
-                    JoinPath(logs, "colmap_mapper.log") + "): too few matches; try more overlapping images or the "
-                    "exhaustive matcher");
-      }
-      LOG_INFO << "COLMAP model " << best << ": " << best_count << " registered images";
-      argv = {options.colmap_binary, "image_undistorter", "--image_path", image_dir, "--input_path", best,
-              "--output_path", workspace, "--output_type", "COLMAP", "--max_image_size",
-              std::to_string(options.undistort_max_image_size)};
-    } else {
-      argv = steps[i].argv;
-    }
-    LOG_INFO << "COLMAP " << name << " (log: " << log_path << ")";
-    Timer step_timer;
-    fs::remove(log_path);
-    const int rc = RunProcess(argv, log_path);
-    if (rc != 0) {
-      throw Error("COLMAP " + name + " failed with exit code " + std::to_string(rc) + "; last lines of " + log_path +
-                  ":\n" + LogTail(log_path, 15));
-    }
-    LOG_INFO << "COLMAP " << name << " done in " << FormatDuration(step_timer.ElapsedSeconds());
-    WriteFileAtomically(marker, [](std::ostream& out) { out << "ok\n"; }, false);
   }
+  RunColmapStep(logs, "feature_extractor",
+                {options.colmap_binary, "feature_extractor", "--database_path", database, "--image_path", image_dir,
+                 "--ImageReader.camera_model", options.camera_model, "--ImageReader.single_camera",
+                 options.single_camera ? "1" : "0", "--SiftExtraction.use_gpu", "0", "--SiftExtraction.num_threads",
+                 threads, "--SiftExtraction.max_image_size", std::to_string(options.sift_max_image_size),
+                 "--SiftExtraction.max_num_features", std::to_string(options.sift_max_num_features)},
+                extract);
+
+  // Matching + mapping, once into the usual layout or once per attempt into attempt_<k>/.
+  const int attempts = options.sfm_attempts;
+  if (attempts > 1 && StepDone(logs, matcher)) {
+    THROW_DATA_ERROR(database) << "was matched by an earlier run with one attempt, so it no longer holds the "
+                                  "features alone that each attempt starts from; rerun with --overwrite to use "
+                                  "several attempts";
+  }
+  std::vector<SparseModelSummary> candidates;
+  for (int attempt = 1; attempt <= attempts; ++attempt) {
+    const std::string suffix = attempts > 1 ? "_attempt_" + std::to_string(attempt) : "";
+    const std::string dir = attempts > 1 ? JoinPath(distorted, "attempt_" + std::to_string(attempt)) : distorted;
+    const std::string attempt_db = attempts > 1 ? JoinPath(dir, "database.db") : database;
+    if (attempts > 1) {
+      if (options.overwrite || !StepDone(logs, matcher + suffix)) {
+        fs::remove_all(dir);  // a fresh attempt: no models of an unfinished one
+        CreateDirs(dir);
+        // Each attempt matches its own copy of the features (copied under a temporary name).
+        const std::string tmp = attempt_db + ".tmp";
+        fs::copy_file(database, tmp, fs::copy_options::overwrite_existing);
+        fs::rename(tmp, attempt_db);
+      }
+      LOG_INFO << "COLMAP matching + mapping, attempt " << attempt << " of " << attempts;
+    }
+    RunColmapStep(logs, matcher + suffix,
+                  {options.colmap_binary, matcher, "--database_path", attempt_db, "--SiftMatching.use_gpu", "0",
+                   "--SiftMatching.num_threads", threads},
+                  options.overwrite);
+    // A mapper that runs again must not leave models of an earlier run beside its own.
+    if (options.overwrite || !StepDone(logs, "mapper" + suffix)) {
+      for (const std::string& model : ModelFolders(dir)) fs::remove_all(model);
+    }
+    const std::vector<std::string> mapper = {options.colmap_binary, "mapper",     "--database_path",   attempt_db,
+                                             "--image_path",        image_dir,    "--output_path",     dir,
+                                             "--Mapper.num_threads", threads};
+    try {
+      RunColmapStep(logs, "mapper" + suffix, mapper, options.overwrite);
+    } catch (const Error& e) {
+      // One attempt that builds no model (no good initial pair in its matches) is not the end when
+      // others remain; without a marker, a rerun tries it again.
+      if (attempts == 1) throw;
+      LOG_WARNING << "attempt " << attempt << " of " << attempts << " failed: " << e.what();
+    }
+    for (const std::string& model : ModelFolders(dir)) candidates.push_back(SummarizeSparseModel(model, attempt));
+  }
+
+  // The mapper may split a scene into several models, and attempts differ: keep the best one.
+  const int chosen = ChooseSparseModel(candidates);
+  if (chosen < 0) {
+    throw Error("COLMAP mapper registered no images from " + image_dir + " (see " + JoinPath(logs, "colmap_mapper*.log") +
+                "): too few matches; try more overlapping images or the exhaustive matcher");
+  }
+  const SparseModelSummary& best = candidates[chosen];
+  for (const SparseModelSummary& c : candidates) {
+    LOG_INFO << "COLMAP model " << c.path << ": " << c.registered_images << " registered images, " << c.points
+             << " points, reprojection error " << c.mean_reprojection_error << " px"
+             << (&c == &best ? "  <- chosen" : "");
+  }
+  WriteModelChoice(JoinPath(logs, "colmap_models.json"), candidates, chosen);
+  // A new choice (other attempts, --overwrite) must be undistorted again.
+  const std::string chosen_marker = JoinPath(logs, "colmap_chosen_model.txt");
+  const bool same_choice = FileExists(chosen_marker) && ReadFileText(chosen_marker) == best.path + "\n";
+  RunColmapStep(logs, "image_undistorter",
+                {options.colmap_binary, "image_undistorter", "--image_path", image_dir, "--input_path", best.path,
+                 "--output_path", workspace, "--output_type", "COLMAP", "--max_image_size",
+                 std::to_string(options.undistort_max_image_size)},
+                options.overwrite || !same_choice);
+  WriteFileAtomically(chosen_marker, [&](std::ostream& out) { out << best.path << "\n"; }, false);
   LOG_INFO << "COLMAP sparse reconstruction finished in " << FormatDuration(total.ElapsedSeconds());
   return JoinPath(workspace, "sparse");
 }

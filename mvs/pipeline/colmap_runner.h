@@ -4,6 +4,10 @@
 // Workspace layout written (what COLMAP users recognise):
 //   <workspace>/sparse_distorted/database.db        SIFT features and matches
 //   <workspace>/sparse_distorted/0, 1, ...          mapper models (the largest is used)
+//   <workspace>/sparse_distorted/attempt_<k>/       with sfm_attempts > 1: attempt k's database (the
+//                                                   features copied, then matched) and mapper models;
+//                                                   sparse_distorted/database.db keeps the features only
+//   <workspace>/logs/colmap_models.json             every candidate model and the one chosen
 //   <workspace>/images/, <workspace>/sparse/        undistorted images + PINHOLE model (image_undistorter)
 //   <workspace>/stereo/                             COLMAP's dense folders (created by image_undistorter)
 //   <workspace>/logs/colmap_<step>.log              each step's full output
@@ -25,9 +29,29 @@ struct ColmapOptions {
   int sift_max_num_features = 8192;       // SiftExtraction.max_num_features (COLMAP default 8192)
   int undistort_max_image_size = -1;      // image_undistorter --max_image_size (-1 keeps the size)
   int num_threads = -1;                   // -1: all cores
+  // Matching + mapping runs. COLMAP's RANSAC in match verification is seeded per worker thread from
+  // the clock, so matches (and with them the mapper's initial pair and the poses) differ from run to
+  // run; on weakly textured scenes a run now and then places some cameras wrongly (and it then
+  // triangulates fewer points). With k > 1 attempts the best model is kept (ChooseSparseModel).
+  int sfm_attempts = 1;
   bool overwrite = false;                 // rerun steps even if their marker exists
   bool Check() const;
 };
+
+// What a candidate mapper model offers, for choosing among attempts.
+struct SparseModelSummary {
+  std::string path;
+  int attempt = 1;
+  size_t registered_images = 0;
+  size_t points = 0;
+  double mean_reprojection_error = 0;  // pixels, mean over the points
+  double mean_track_length = 0;
+};
+// Reads a mapper model folder; registered_images = 0 when it cannot be read.
+SparseModelSummary SummarizeSparseModel(const std::string& model_dir, int attempt);
+// Index of the best candidate: the most registered images, then the most 3-D points, then the
+// lowest mean reprojection error; -1 if none registered an image.
+int ChooseSparseModel(const std::vector<SparseModelSummary>& candidates);
 
 // Runs the four steps on `image_dir`, writing into `workspace` (layout above). Throws igev::Error
 // naming the failed step, its exit code and the last lines of its log. Returns the path of the
