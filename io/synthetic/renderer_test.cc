@@ -155,6 +155,16 @@ TEST(TabletopScene, MinWallsPutAWallOnEverySide) {
   EXPECT_FALSE(options.Check());
 }
 
+// The extent a texture spans: the largest side of the object's bounding box.
+float LargestExtent(const SceneObject& object) {
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
+  for (const auto& v : object.mesh.vertices) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  return (hi - lo).maxCoeff();
+}
+
 // single_tile: no surface holds more than one tile of its texture, and the floor and walls carry
 // patchworks of distinct patches; the default options draw exactly what they drew before.
 TEST(TabletopScene, SingleTileSurfacesDoNotRepeatTheirTexture) {
@@ -173,13 +183,7 @@ TEST(TabletopScene, SingleTileSurfacesDoNotRepeatTheirTexture) {
     for (size_t i = 0; i < scene.objects.size(); ++i) {
       const SceneObject& object = scene.objects[i];
       const float size = static_cast<float>(object.texture->size());
-      // The extent the texture spans: the largest side of the object's bounding box.
-      Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
-      for (const auto& v : object.mesh.vertices) {
-        lo = lo.cwiseMin(v);
-        hi = hi.cwiseMax(v);
-      }
-      const float extent = (hi - lo).maxCoeff();
+      const float extent = LargestExtent(object);
       const bool loop = object.mapping == TextureMapping::kSpherical || object.mapping == TextureMapping::kCylindrical ||
                         object.mapping == TextureMapping::kToroidal;
       if (loop) {
@@ -208,12 +212,7 @@ TEST(TabletopScene, SingleTileSurfacesDoNotRepeatTheirTexture) {
     EXPECT_NE(scene.objects[0].texture->name().rfind("patchwork", 0), 0u);
     bool repeats = false;
     for (const SceneObject& object : scene.objects) {
-      Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
-      for (const auto& v : object.mesh.vertices) {
-        lo = lo.cwiseMin(v);
-        hi = hi.cwiseMax(v);
-      }
-      repeats |= object.texels_per_unit.maxCoeff() * (hi - lo).maxCoeff() > 1.5f * object.texture->size();
+      repeats |= object.texels_per_unit.maxCoeff() * LargestExtent(object) > 1.5f * object.texture->size();
     }
     EXPECT_TRUE(repeats) << "seed " << seed;
   }

@@ -41,6 +41,64 @@ std::string LogTail(const std::string& log_path, int lines) {
   return out;
 }
 
+std::string StepMarker(const std::string& logs, const std::string& name) {
+  return JoinPath(logs, "colmap_" + name + ".done");
+}
+bool StepDone(const std::string& logs, const std::string& name) { return FileExists(StepMarker(logs, name)); }
+
+// Runs one COLMAP step unless its marker says a previous run finished it; throws on failure.
+void RunColmapStep(const std::string& logs, const std::string& name, const std::vector<std::string>& argv,
+                   bool overwrite) {
+  const std::string marker = StepMarker(logs, name);
+  const std::string log_path = JoinPath(logs, "colmap_" + name + ".log");
+  if (!overwrite && FileExists(marker)) {
+    LOG_INFO << "COLMAP " << name << ": already done (" << marker << "), skipping";
+    return;
+  }
+  LOG_INFO << "COLMAP " << name << " (log: " << log_path << ")";
+  Timer step_timer;
+  fs::remove(log_path);
+  const int rc = RunProcess(argv, log_path);
+  if (rc != 0) {
+    throw Error("COLMAP " + name + " failed with exit code " + std::to_string(rc) + "; last lines of " + log_path +
+                ":\n" + LogTail(log_path, 15));
+  }
+  LOG_INFO << "COLMAP " << name << " done in " << FormatDuration(step_timer.ElapsedSeconds());
+  WriteFileAtomically(marker, [](std::ostream& out) { out << "ok\n"; }, false);
+}
+
+// The mapper model folders (0, 1, ...) under `dir`.
+std::vector<std::string> ModelFolders(const std::string& dir) {
+  std::vector<std::string> folders;
+  if (!DirExists(dir)) return folders;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_directory() && !name.empty() &&
+        std::all_of(name.begin(), name.end(), [](unsigned char ch) { return std::isdigit(ch); })) {
+      folders.push_back(entry.path().string());
+    }
+  }
+  std::sort(folders.begin(), folders.end());
+  return folders;
+}
+
+void WriteModelChoice(const std::string& path, const std::vector<SparseModelSummary>& candidates, int chosen) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const SparseModelSummary& c : candidates) {
+    list.push_back({{"path", c.path},
+                    {"attempt", c.attempt},
+                    {"registered_images", c.registered_images},
+                    {"points", c.points},
+                    {"mean_reprojection_error_px", c.mean_reprojection_error},
+                    {"mean_track_length", c.mean_track_length}});
+  }
+  const nlohmann::json doc = {{"chosen", candidates[chosen].path},
+                              {"rule", "most registered images, then most 3-D points, then lowest mean "
+                                       "reprojection error"},
+                              {"candidates", list}};
+  WriteFileAtomically(path, [&](std::ostream& out) { out << doc.dump(2) << "\n"; }, false);
+}
+
 }  // namespace
 
 bool ColmapOptions::Check() const {
@@ -123,68 +181,6 @@ int ChooseSparseModel(const std::vector<SparseModelSummary>& candidates) {
   }
   return best;
 }
-
-namespace {
-
-std::string StepMarker(const std::string& logs, const std::string& name) {
-  return JoinPath(logs, "colmap_" + name + ".done");
-}
-bool StepDone(const std::string& logs, const std::string& name) { return FileExists(StepMarker(logs, name)); }
-
-// Runs one COLMAP step unless its marker says a previous run finished it; throws on failure.
-void RunColmapStep(const std::string& logs, const std::string& name, const std::vector<std::string>& argv,
-                   bool overwrite) {
-  const std::string marker = StepMarker(logs, name);
-  const std::string log_path = JoinPath(logs, "colmap_" + name + ".log");
-  if (!overwrite && FileExists(marker)) {
-    LOG_INFO << "COLMAP " << name << ": already done (" << marker << "), skipping";
-    return;
-  }
-  LOG_INFO << "COLMAP " << name << " (log: " << log_path << ")";
-  Timer step_timer;
-  fs::remove(log_path);
-  const int rc = RunProcess(argv, log_path);
-  if (rc != 0) {
-    throw Error("COLMAP " + name + " failed with exit code " + std::to_string(rc) + "; last lines of " + log_path +
-                ":\n" + LogTail(log_path, 15));
-  }
-  LOG_INFO << "COLMAP " << name << " done in " << FormatDuration(step_timer.ElapsedSeconds());
-  WriteFileAtomically(marker, [](std::ostream& out) { out << "ok\n"; }, false);
-}
-
-// The mapper model folders (0, 1, ...) under `dir`.
-std::vector<std::string> ModelFolders(const std::string& dir) {
-  std::vector<std::string> folders;
-  if (!DirExists(dir)) return folders;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    const std::string name = entry.path().filename().string();
-    if (entry.is_directory() && !name.empty() &&
-        std::all_of(name.begin(), name.end(), [](unsigned char ch) { return std::isdigit(ch); })) {
-      folders.push_back(entry.path().string());
-    }
-  }
-  std::sort(folders.begin(), folders.end());
-  return folders;
-}
-
-void WriteModelChoice(const std::string& path, const std::vector<SparseModelSummary>& candidates, int chosen) {
-  nlohmann::json list = nlohmann::json::array();
-  for (const SparseModelSummary& c : candidates) {
-    list.push_back({{"path", c.path},
-                    {"attempt", c.attempt},
-                    {"registered_images", c.registered_images},
-                    {"points", c.points},
-                    {"mean_reprojection_error_px", c.mean_reprojection_error},
-                    {"mean_track_length", c.mean_track_length}});
-  }
-  const nlohmann::json doc = {{"chosen", candidates[chosen].path},
-                              {"rule", "most registered images, then most 3-D points, then lowest mean "
-                                       "reprojection error"},
-                              {"candidates", list}};
-  WriteFileAtomically(path, [&](std::ostream& out) { out << doc.dump(2) << "\n"; }, false);
-}
-
-}  // namespace
 
 std::string RunColmapSparse(const std::string& image_dir, const std::string& workspace, const ColmapOptions& options) {
   THROW_CHECK(options.Check()) << "invalid COLMAP options";
