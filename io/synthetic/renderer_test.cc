@@ -194,8 +194,11 @@ TEST(TabletopScene, SingleTileSurfacesDoNotRepeatTheirTexture) {
       } else {
         EXPECT_LE(object.texels_per_unit.maxCoeff() * extent, size * 1.0001f) << "object " << i << " repeats its tile";
       }
-      if (i == 0) EXPECT_EQ(object.texture->name(), "patchwork4");
-      if (i == 1 || i == 2) EXPECT_EQ(object.texture->name(), "patchwork2");
+      // The floor a 4 x 4 patchwork, the two walls 2 x 2.
+      const std::string patchwork = i == 0 ? "patchwork4" : i <= 2 ? "patchwork2" : "";
+      if (!patchwork.empty()) {
+        EXPECT_EQ(object.texture->name(), patchwork);
+      }
     }
     // The floor's patches are different textures, not copies of one.
     const cv::Mat& floor = scene.objects[0].texture->level(0);
