@@ -12,7 +12,8 @@
 #   STAGE=4 INIT=W/run_stage3/checkpoints/step_0000900.ckpt STEPS=1000 scripts/train_stereo_model.sh W
 #   STAGE=5 INIT=W/run_stage4/checkpoints/step_0001000.ckpt STEPS=1000 scripts/train_stereo_model.sh W
 #   STAGE=6 INIT=W/run_stage5/checkpoints/step_0001000.ckpt STEPS=1000 scripts/train_stereo_model.sh W
-# (stages 2 to 6 started from the float16 export of the checkpoint, shipped before them). Each stage
+# (stages 2 to 6 started from the float16 export of the checkpoint, shipped before them). Stage 7,
+# the next run and not shipped yet: STAGE=7 INIT=data/models/igev_stereo.ckpt STEPS=700 (its own scenes). Each stage
 # trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stages 3 to 6 likewise, each on those and 100 more
