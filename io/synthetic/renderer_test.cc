@@ -175,10 +175,13 @@ TEST(TabletopScene, SingleTileSurfacesDoNotRepeatTheirTexture) {
   options.min_walls = options.max_walls = 2;
   options.single_tile = true;
   options.backdrop_patches = 4;
-  for (uint64_t seed = 0; seed < 3; ++seed) {
-    TextureBank bank(texture_options);
+  const auto scene_of_seed = [&](uint64_t seed) {
+    TextureBank bank(texture_options);  // the scene's textures are shared pointers and outlive the bank
     Rng rng(seed);
-    const Scene scene = GenerateTabletopScene(options, bank, rng);
+    return GenerateTabletopScene(options, bank, rng);
+  };
+  for (uint64_t seed = 0; seed < 3; ++seed) {
+    const Scene scene = scene_of_seed(seed);
     ASSERT_EQ(scene.objects.size(), 1u + 2u + 12u);
     for (size_t i = 0; i < scene.objects.size(); ++i) {
       const SceneObject& object = scene.objects[i];
@@ -209,9 +212,7 @@ TEST(TabletopScene, SingleTileSurfacesDoNotRepeatTheirTexture) {
   options.single_tile = false;
   options.backdrop_patches = 0;
   for (uint64_t seed = 0; seed < 3; ++seed) {
-    TextureBank bank(texture_options);
-    Rng rng(seed);
-    const Scene scene = GenerateTabletopScene(options, bank, rng);
+    const Scene scene = scene_of_seed(seed);
     EXPECT_NE(scene.objects[0].texture->name().rfind("patchwork", 0), 0u);
     bool repeats = false;
     for (const SceneObject& object : scene.objects) {
