@@ -95,7 +95,7 @@ struct TabletopSceneOptions {
   float scale = 1.0f;                    // multiplies every length
   // Real surfaces do not repeat their pattern, and repeated tiles give SIFT false matches that pass
   // COLMAP's verification (the demo scene with tiles: 77 of its 120 view pairs verified on mostly
-  // false matches, and a third to a half of COLMAP runs placed a camera wrongly). With single_tile
+  // false matches, and 5 of 8 COLMAP runs misplaced cameras). With single_tile
   // no surface shows more than one tile of its texture: a tile spans 1 to 2.5 extents (a plane's
   // extent is its larger side) and closed loops hold the fewest repeats. The training sets keep tiles.
   bool single_tile = false;
