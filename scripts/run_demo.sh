@@ -42,8 +42,8 @@ fi
   --apply-to "$OUT/workspace/fused.ply" --out "$OUT/aligned" --no-model-output \
   || echo "run_demo: WARNING: alignment to the ground-truth cameras failed (see above)"
 # Precision / recall / F-score of the aligned cloud against the true surface samples (thresholds in
-# scene units: the object cluster's radius is about 1.3; COLMAP's cameras are off by ~0.006-0.009 after
-# alignment, which bounds what 0.01 can show).
+# scene units: the object cluster's radius is about 1.3; COLMAP's camera centres are off by about
+# 0.0025 after alignment, which is part of what 0.01 shows).
 if [ -f "$OUT/aligned/fused_aligned.ply" ]; then
   "$BIN/igev_eval_cloud" --pred "$OUT/aligned/fused_aligned.ply" --gt "$OUT/scene/gt_points.ply" \
     --threshold 0.01,0.02,0.05 --resolution 0.005 --out "$OUT/aligned" \
