@@ -98,6 +98,7 @@ SceneObject MakePlaneObject(float width, float height, const Eigen::Matrix3f& ro
   object.world_from_object = rotation;
   object.position = position;
   object.mapping = TextureMapping::kCube;
+  // Drawn with single_tile too, so the number stream is the same either way.
   const float extent = std::min(width, height) * static_cast<float>(rng.Uniform(0.1, 0.35));
   AssignTexture(&object, single_tile ? std::max(width, height) : extent, bank, rng, single_tile, patches);
   return object;
@@ -171,7 +172,8 @@ SceneObject RandomObject(ShapeKind shape, float min_size, float max_size, Textur
 bool TabletopSceneOptions::Check() const {
   return min_objects >= 0 && min_objects <= max_objects && cluster_radius > 0 && min_object_size > 0 &&
          min_object_size <= max_object_size && floating_probability >= 0 && floating_probability <= 1 &&
-         floor_size > 2 * cluster_radius && backdrop_patches >= 0 && min_walls >= 0 && min_walls <= max_walls && max_walls <= 4 && scale > 0;
+         floor_size > 2 * cluster_radius && backdrop_patches >= 0 && min_walls >= 0 && min_walls <= max_walls &&
+         max_walls <= 4 && scale > 0;
 }
 
 Scene GenerateTabletopScene(const TabletopSceneOptions& options, TextureBank& bank, Rng& rng) {

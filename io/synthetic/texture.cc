@@ -419,12 +419,12 @@ std::shared_ptr<const Texture> TextureBank::DrawProcedural(Rng& rng) {
 std::shared_ptr<const Texture> TextureBank::DrawPatchwork(int patches_per_side, Rng& rng) {
   const int size = options_.size;
   THROW_CHECK(patches_per_side >= 1 && IsPowerOfTwo(patches_per_side * size)) << "patchwork of " << patches_per_side;
+  // Not the periodic kinds (checkers, stripes): the patchwork is there to have no repeats.
+  static const ProceduralKind kKinds[] = {ProceduralKind::kNoise, ProceduralKind::kVoronoi, ProceduralKind::kBlobs,
+                                          ProceduralKind::kMarble};
   cv::Mat patchwork(patches_per_side * size, patches_per_side * size, CV_8UC3);
   for (int row = 0; row < patches_per_side; ++row) {
     for (int col = 0; col < patches_per_side; ++col) {
-      // Not the periodic kinds (checkers, stripes): the patchwork is there to have no repeats.
-      static const ProceduralKind kKinds[] = {ProceduralKind::kNoise, ProceduralKind::kVoronoi, ProceduralKind::kBlobs,
-                                              ProceduralKind::kMarble};
       const ProceduralKind kind = kKinds[rng.UniformInt(0, 3)];
       GenerateProceduralTexture(kind, size, rng).copyTo(patchwork(cv::Rect(col * size, row * size, size, size)));
     }

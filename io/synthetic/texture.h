@@ -77,9 +77,9 @@ class TextureBank {
   // procedural one of a random kind.
   std::shared_ptr<const Texture> Draw(Rng& rng);
   std::shared_ptr<const Texture> DrawProcedural(Rng& rng);
-  // patches_per_side^2 independent procedural textures (not checkers or stripes) side by side in one texture (side
-  // patches_per_side * size, a power of two): a large surface without a repeat that keeps the detail
-  // of a small texture (the demo scene's floor and walls).
+  // patches_per_side^2 independent procedural textures (not checkers or stripes) side by side in one
+  // texture (side patches_per_side * size, a power of two): a large surface without a repeat that
+  // keeps the detail of a small texture (the demo scene's floor and walls).
   std::shared_ptr<const Texture> DrawPatchwork(int patches_per_side, Rng& rng);
   // nullptr if the bank has no (readable) photographs.
   std::shared_ptr<const Texture> DrawPhoto(Rng& rng);

@@ -47,11 +47,11 @@ std::string StepMarker(const std::string& logs, const std::string& name) {
 bool StepDone(const std::string& logs, const std::string& name) { return FileExists(StepMarker(logs, name)); }
 
 // Runs one COLMAP step unless its marker says a previous run finished it; throws on failure.
-void RunColmapStep(const std::string& logs, const std::string& name, const std::vector<std::string>& argv,
-                   bool overwrite) {
+// (--overwrite and a fresh extraction remove the markers, so every later step runs again.)
+void RunColmapStep(const std::string& logs, const std::string& name, const std::vector<std::string>& argv) {
   const std::string marker = StepMarker(logs, name);
   const std::string log_path = JoinPath(logs, "colmap_" + name + ".log");
-  if (!overwrite && FileExists(marker)) {
+  if (FileExists(marker)) {
     LOG_INFO << "COLMAP " << name << ": already done (" << marker << "), skipping";
     return;
   }
@@ -159,7 +159,6 @@ SparseModelSummary SummarizeSparseModel(const std::string& model_dir, int attemp
     }
   } catch (const std::exception& e) {
     LOG_WARNING << "cannot read mapper model " << model_dir << ": " << e.what();
-    summary.registered_images = 0;
   }
   return summary;
 }
@@ -205,7 +204,7 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
   const bool extract = options.overwrite || !StepDone(logs, "feature_extractor");
   if (extract) {
     // A fresh feature extraction needs a fresh database (COLMAP would append to a stale one), and
-    // every later step must run again on it.
+    // every step must run again on it: removing all markers makes them run.
     fs::remove(database);
     for (const auto& entry : fs::directory_iterator(logs)) {
       const std::string name = entry.path().filename().string();
@@ -217,8 +216,7 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
                  "--ImageReader.camera_model", options.camera_model, "--ImageReader.single_camera",
                  options.single_camera ? "1" : "0", "--SiftExtraction.use_gpu", "0", "--SiftExtraction.num_threads",
                  threads, "--SiftExtraction.max_image_size", std::to_string(options.sift_max_image_size),
-                 "--SiftExtraction.max_num_features", std::to_string(options.sift_max_num_features)},
-                extract);
+                 "--SiftExtraction.max_num_features", std::to_string(options.sift_max_num_features)});
 
   // Matching + mapping, once into the usual layout or once per attempt into attempt_<k>/.
   const int attempts = options.sfm_attempts;
@@ -233,7 +231,7 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
     const std::string dir = attempts > 1 ? JoinPath(distorted, "attempt_" + std::to_string(attempt)) : distorted;
     const std::string attempt_db = attempts > 1 ? JoinPath(dir, "database.db") : database;
     if (attempts > 1) {
-      if (options.overwrite || !StepDone(logs, matcher + suffix)) {
+      if (!StepDone(logs, matcher + suffix)) {
         fs::remove_all(dir);  // a fresh attempt: no models of an unfinished one
         CreateDirs(dir);
         // Each attempt matches its own copy of the features (copied under a temporary name).
@@ -245,17 +243,16 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
     }
     RunColmapStep(logs, matcher + suffix,
                   {options.colmap_binary, matcher, "--database_path", attempt_db, "--SiftMatching.use_gpu", "0",
-                   "--SiftMatching.num_threads", threads},
-                  options.overwrite);
+                   "--SiftMatching.num_threads", threads});
     // A mapper that runs again must not leave models of an earlier run beside its own.
-    if (options.overwrite || !StepDone(logs, "mapper" + suffix)) {
+    if (!StepDone(logs, "mapper" + suffix)) {
       for (const std::string& model : ModelFolders(dir)) fs::remove_all(model);
     }
     const std::vector<std::string> mapper = {options.colmap_binary, "mapper",     "--database_path",   attempt_db,
                                              "--image_path",        image_dir,    "--output_path",     dir,
                                              "--Mapper.num_threads", threads};
     try {
-      RunColmapStep(logs, "mapper" + suffix, mapper, options.overwrite);
+      RunColmapStep(logs, "mapper" + suffix, mapper);
     } catch (const Error& e) {
       // One attempt that builds no model (no good initial pair in its matches) is not the end when
       // others remain; without a marker, a rerun tries it again.
@@ -278,14 +275,16 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
              << (&c == &best ? "  <- chosen" : "");
   }
   WriteModelChoice(JoinPath(logs, "colmap_models.json"), candidates, chosen);
-  // A new choice (other attempts, --overwrite) must be undistorted again.
+  // A new choice (other attempts, or a workspace from before the choice was recorded) must be
+  // undistorted again.
   const std::string chosen_marker = JoinPath(logs, "colmap_chosen_model.txt");
-  const bool same_choice = FileExists(chosen_marker) && ReadFileText(chosen_marker) == best.path + "\n";
+  if (!FileExists(chosen_marker) || ReadFileText(chosen_marker) != best.path + "\n") {
+    fs::remove(StepMarker(logs, "image_undistorter"));
+  }
   RunColmapStep(logs, "image_undistorter",
                 {options.colmap_binary, "image_undistorter", "--image_path", image_dir, "--input_path", best.path,
                  "--output_path", workspace, "--output_type", "COLMAP", "--max_image_size",
-                 std::to_string(options.undistort_max_image_size)},
-                options.overwrite || !same_choice);
+                 std::to_string(options.undistort_max_image_size)});
   WriteFileAtomically(chosen_marker, [&](std::ostream& out) { out << best.path << "\n"; }, false);
   LOG_INFO << "COLMAP sparse reconstruction finished in " << FormatDuration(total.ElapsedSeconds());
   return JoinPath(workspace, "sparse");
