@@ -8,6 +8,7 @@
 //   igev_train mvs --eval --init-weights data/models/igev_mvs.ckpt --data synth_mvs_val --val-data synth_mvs_val
 //       --val-samples 0 --val-iters 32     # held-out figures of a model
 //   igev_train export --in runs/mvs/checkpoints/step_0020000.ckpt --out data/models/igev_mvs.ckpt --fp16
+//   igev_train average --in a.ckpt b.ckpt --weights 0.5 0.5 --out soup.ckpt --fp16
 // Checkpoints are in the authors' format ({'model': {'module.' + name: tensor}}): their Python
 // evaluate_mvs.py / evaluate_stereo.py loads them. SIGINT / SIGTERM stop after the current step with
 // a checkpoint.
@@ -15,6 +16,8 @@
 
 #include <cstdlib>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "io/base/check.h"
 #include "io/base/logging.h"
@@ -97,10 +100,23 @@ int main(int argc, char** argv) {
   exp->add_option("--in", export_in, "checkpoint")->required();
   exp->add_option("--out", export_out, "output checkpoint")->required();
   exp->add_flag("--fp16", fp16, "store floating tensors as float16");
+  std::vector<std::string> average_in;
+  std::vector<double> average_weights;
+  std::string average_out;
+  bool average_fp16 = false;
+  CLI::App* avg = app.add_subcommand("average", "write the weighted mean of checkpoints of one network");
+  avg->add_option("--in", average_in, "checkpoints (two or more)")->required()->expected(2, 64);
+  avg->add_option("--weights", average_weights, "one weight per checkpoint (default equal; normalised)");
+  avg->add_option("--out", average_out, "output checkpoint")->required();
+  avg->add_flag("--fp16", average_fp16, "store floating tensors as float16");
   CLI11_PARSE(app, argc, argv);
   try {
     if (*exp) {
       ExportCheckpoint(export_in, export_out, fp16);
+      return EXIT_SUCCESS;
+    }
+    if (*avg) {
+      AverageCheckpoints(average_in, average_weights, average_out, average_fp16);
       return EXIT_SUCCESS;
     }
     const bool is_mvs = static_cast<bool>(*mvs);

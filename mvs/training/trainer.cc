@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <map>
 #include <sstream>
 
 #include "io/base/check.h"
@@ -169,8 +170,12 @@ std::string FindLatestCheckpoint(const std::string& output_dir) {
   return best.empty() ? "" : best + ".ckpt";
 }
 
-void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16) {
-  const core::NamedTorchTensors tensors = core::LoadCheckpoint(input, "");
+namespace {
+
+// Writes `tensors` as a checkpoint in the authors' format; with fp16, floating tensors are stored as
+// float16 unless that overflows (those stay float32). `source` names the input in the log.
+void WriteShippable(const core::NamedTorchTensors& tensors, const std::string& output, bool fp16,
+                    const std::string& source) {
   ckpt::NamedTensors records;
   int kept_fp32 = 0;
   for (const auto& [name, t] : tensors) {
@@ -188,8 +193,59 @@ void ExportCheckpoint(const std::string& input, const std::string& output, bool 
   const std::string parent = std::filesystem::path(output).parent_path().string();
   if (!parent.empty()) CreateDirs(parent);
   ckpt::WriteStateDict(output, records, "model");
-  LOG_INFO << "Exported " << records.size() << " tensors from " << input << " to " << output
+  LOG_INFO << "Wrote " << records.size() << " tensors from " << source << " to " << output
            << (fp16 ? " as float16" : "") << (kept_fp32 ? " (" + std::to_string(kept_fp32) + " kept in float32)" : "");
+}
+
+}  // namespace
+
+void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16) {
+  WriteShippable(core::LoadCheckpoint(input, ""), output, fp16, input);
+}
+
+void AverageCheckpoints(const std::vector<std::string>& inputs, std::vector<double> weights,
+                        const std::string& output, bool fp16) {
+  THROW_CHECK(!inputs.empty()) << "AverageCheckpoints: no input checkpoint";
+  if (weights.empty()) weights.assign(inputs.size(), 1.0);
+  THROW_CHECK(weights.size() == inputs.size())
+      << "AverageCheckpoints: " << weights.size() << " weights for " << inputs.size() << " checkpoints";
+  double total = 0;
+  for (double w : weights) {
+    THROW_CHECK(w >= 0 && std::isfinite(w)) << "AverageCheckpoints: weight " << w << " is not >= 0";
+    total += w;
+  }
+  THROW_CHECK(total > 0) << "AverageCheckpoints: the weights sum to 0";
+  // Accumulate in float64 so the mean does not depend on the order of the inputs beyond rounding.
+  core::NamedTorchTensors mean = core::LoadCheckpoint(inputs[0], "");
+  std::map<std::string, size_t> index;
+  for (size_t i = 0; i < mean.size(); ++i) {
+    index[mean[i].first] = i;
+    if (mean[i].second.is_floating_point()) mean[i].second = mean[i].second.to(torch::kFloat64) * (weights[0] / total);
+  }
+  for (size_t k = 1; k < inputs.size(); ++k) {
+    const core::NamedTorchTensors other = core::LoadCheckpoint(inputs[k], "");
+    if (other.size() != mean.size()) {
+      throw DataError(inputs[k], std::to_string(other.size()) + " tensors, but " + inputs[0] + " has " +
+                      std::to_string(mean.size()) + " (checkpoints of different networks cannot be averaged)");
+    }
+    for (const auto& [name, t] : other) {
+      const auto it = index.find(name);
+      if (it == index.end()) throw DataError(inputs[k], "tensor '" + name + "' is not in " + inputs[0]);
+      torch::Tensor& acc = mean[it->second].second;
+      if (acc.sizes() != t.sizes()) {
+        throw DataError(inputs[k], "tensor '" + name + "' has another shape than in " + inputs[0]);
+      }
+      // Integer buffers (BatchNorm's num_batches_tracked) are counts, not weights: the first file's stay.
+      if (acc.is_floating_point()) acc += t.to(torch::kFloat64) * (weights[k] / total);
+    }
+  }
+  // The mean is stored as float32 (as training writes), or float16 with fp16, whatever the inputs were.
+  for (auto& [name, t] : mean) {
+    if (t.is_floating_point()) t = t.to(torch::kFloat32);
+  }
+  std::string source = std::to_string(inputs.size()) + " checkpoints (" + inputs[0];
+  for (size_t k = 1; k < inputs.size(); ++k) source += ", " + inputs[k];
+  WriteShippable(mean, output, fp16, source + ")");
 }
 
 TrainSummary RunTraining(const TrainOptions& options_in) {

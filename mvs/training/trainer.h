@@ -103,6 +103,14 @@ TrainSummary RunTraining(const TrainOptions& options);
 // converts back to float32 exactly (every float16 is a float32).
 void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16);
 
+// Writes the weighted mean of checkpoints of one network (weights normalised to sum 1; empty = equal
+// weights): floating tensors averaged in float64 and stored as float32 (float16 with fp16), integer
+// buffers taken from the first file. Averaging the ends of fine-tuning runs from one start ("model
+// soups", Wortsman et al. 2022) can beat each of them. Throws igev::DataError naming the file whose
+// tensor names or shapes differ from the first's.
+void AverageCheckpoints(const std::vector<std::string>& inputs, std::vector<double> weights,
+                        const std::string& output, bool fp16);
+
 // The latest complete checkpoint (one with its .json) under output_dir/checkpoints, or "".
 std::string FindLatestCheckpoint(const std::string& output_dir);
 

@@ -1,7 +1,8 @@
 // The trainer on a tiny synthetic DTU-layout set (igev_synthetic): a few steps on a fixed sample
 // reduce the loss, a checkpoint written by the trainer loads back strictly and bit-exactly (and its
 // fp16 export loads exactly as float16-rounded values), and a run resumed from a checkpoint
-// reproduces the uninterrupted run's next step (weights and optimiser state bit-identical).
+// reproduces the uninterrupted run's next step (weights and optimiser state bit-identical); averaged
+// checkpoints are the weighted mean of their inputs.
 #include <torch/torch.h>
 
 #include <gtest/gtest.h>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/synthetic/datasets.h"
 #include "mvs/igev_mvs.h"
@@ -165,6 +167,53 @@ TEST(Trainer, ResumeReproducesTheNextStep) {
             last_line(JoinPath(resumed, "log.csv"), &rb).substr(0, 20));
   EXPECT_EQ(ra, 4);
   EXPECT_EQ(rb, 4);
+}
+
+TEST(Trainer, AverageIsTheWeightedMeanOfCheckpoints) {
+  const std::string dir = testing::CreateTestDir("average");
+  const std::string a_path = JoinPath(dir, "a.ckpt"), b_path = JoinPath(dir, "b.ckpt");
+  torch::manual_seed(1);
+  mvs::IGEVMVS a;
+  torch::manual_seed(2);
+  mvs::IGEVMVS b;
+  int counters = 0;
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& buffer : a->named_buffers()) {
+      if (!buffer.value().is_floating_point()) buffer.value().fill_(7), ++counters;
+    }
+  }
+  ASSERT_GT(counters, 0) << "the network has no integer buffer to check";
+  core::SaveCheckpoint(a_path, *a, "module.", "model");
+  core::SaveCheckpoint(b_path, *b, "module.", "model");
+  const std::string mean_path = JoinPath(dir, "mean.ckpt");
+  AverageCheckpoints({a_path, b_path}, {1.0, 3.0}, mean_path, /*fp16=*/false);
+  mvs::IGEVMVS mean;
+  core::LoadStateDictStrict(*mean, core::LoadCheckpoint(mean_path, "module."), mean_path);
+  const auto ma = AsMap(core::ModuleStateDict(*a)), mb = AsMap(core::ModuleStateDict(*b));
+  int differing = 0;
+  for (const auto& [name, t] : core::ModuleStateDict(*mean)) {
+    if (!t.is_floating_point()) {
+      EXPECT_TRUE(torch::equal(t, ma.at(name))) << name << ": integer buffers come from the first file";
+      continue;
+    }
+    const torch::Tensor expected =
+        (ma.at(name).to(torch::kFloat64) * 0.25 + mb.at(name).to(torch::kFloat64) * 0.75).to(torch::kFloat32);
+    EXPECT_TRUE(torch::equal(t, expected)) << name;
+    if (!torch::equal(ma.at(name), mb.at(name))) ++differing;
+  }
+  EXPECT_GT(differing, 100) << "the two seeds should give different weights";
+  // A checkpoint of another network is refused, naming the file.
+  const std::string other = JoinPath(dir, "other.ckpt");
+  torch::nn::Linear linear(2, 2);
+  core::SaveCheckpoint(other, *linear, "module.", "model");
+  try {
+    AverageCheckpoints({a_path, other}, {}, JoinPath(dir, "bad.ckpt"), false);
+    ADD_FAILURE() << "no error for checkpoints of different networks";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(other), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(FileExists(JoinPath(dir, "bad.ckpt")));
 }
 
 }  // namespace
