@@ -215,7 +215,7 @@ void AverageCheckpoints(const std::vector<std::string>& inputs, std::vector<doub
     total += w;
   }
   THROW_CHECK(total > 0) << "AverageCheckpoints: the weights sum to 0";
-  // Accumulate in float64 so the mean does not depend on the order of the inputs beyond rounding.
+  // Accumulated in float64, so that the mean of many float32 files loses no precision on the way.
   core::NamedTorchTensors mean = core::LoadCheckpoint(inputs[0], "");
   std::map<std::string, size_t> index;
   for (size_t i = 0; i < mean.size(); ++i) {

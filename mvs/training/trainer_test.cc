@@ -180,7 +180,9 @@ TEST(Trainer, AverageIsTheWeightedMeanOfCheckpoints) {
   {
     torch::NoGradGuard no_grad;
     for (auto& buffer : a->named_buffers()) {
-      if (!buffer.value().is_floating_point()) buffer.value().fill_(7), ++counters;
+      if (buffer.value().is_floating_point()) continue;
+      buffer.value().fill_(7);  // differs from the second network's 0
+      ++counters;
     }
   }
   ASSERT_GT(counters, 0) << "the network has no integer buffer to check";
