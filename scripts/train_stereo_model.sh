@@ -15,8 +15,8 @@
 # (stages 2 to 6 started from the float16 export of the checkpoint, shipped before them). Stage 7 (its
 # own scenes) is not shipped: from the shipped file, STEPS=700 at the default peak learning rate and
 # STEPS=1000 with an extra argument --lr 5e-5 both ended worse than stage 6 (2014 Q bad-2 17.0% and
-# 16.1% against 15.9%; held-out EPE 7.5 and 5.8 px against 4.4), and `igev_train average` of stage 6
-# and the second came out even with stage 6 (model card). Each stage
+# 16.1% against 15.9%; held-out EPE on 8 pairs 7.5 and 5.9 px against 4.4), and `igev_train average`
+# of stage 6 and the second was worse than stage 6 on the held-out set (model card). Each stage
 # trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stages 3 to 6 likewise, each on those and 100 more
