@@ -198,9 +198,8 @@ TEST(TabletopScene, SingleTileSurfacesDoNotRepeatTheirTexture) {
         EXPECT_LE(object.texels_per_unit.maxCoeff() * extent, size * 1.0001f) << "object " << i << " repeats its tile";
       }
       // The floor a 4 x 4 patchwork, the two walls 2 x 2.
-      const std::string patchwork = i == 0 ? "patchwork4" : i <= 2 ? "patchwork2" : "";
-      if (!patchwork.empty()) {
-        EXPECT_EQ(object.texture->name(), patchwork);
+      if (i <= 2) {
+        EXPECT_EQ(object.texture->name(), i == 0 ? "patchwork4" : "patchwork2") << "object " << i;
       }
     }
     // The floor's patches are different textures, not copies of one.
