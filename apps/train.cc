@@ -5,8 +5,8 @@
 //       --batch 2 --crop 256x320 --iters 8 --checkpoint-every 50 --val-every 500 --threads 2
 //   igev_train mvs ... --resume auto        # continue from the latest checkpoint in --out
 //   igev_train stereo --data synth_stereo --out runs/stereo --crop 160x320 --iters 6
-//   igev_train mvs --eval --init-weights data/models/igev_mvs.ckpt --data synth_mvs_val --val-data synth_mvs_val
-//       --val-samples 0 --val-iters 32     # held-out figures of a model
+//   igev_train mvs --eval --init-weights data/models/igev_mvs.ckpt --val-data synth_mvs_val
+//       --val-samples 0 --val-iters 32     # held-out figures of a model (no training set needed)
 //   igev_train export --in runs/mvs/checkpoints/step_0020000.ckpt --out data/models/igev_mvs.ckpt --fp16
 //   igev_train average --in a.ckpt b.ckpt --weights 0.5 0.5 --out soup.ckpt --fp16
 // Checkpoints are in the authors' format ({'model': {'module.' + name: tensor}}): their Python
@@ -34,7 +34,7 @@ void ParseCrop(const std::string& text, int* height, int* width) {
 }
 
 void AddTrainOptions(CLI::App* cmd, igev::training::TrainOptions* o, std::string* crop, std::string* schedule) {
-  cmd->add_option("--data", o->data_dir, "training data root")->required();
+  cmd->add_option("--data", o->data_dir, "training data root; required unless --eval");
   cmd->add_option("--out", o->output_dir, "output folder (checkpoints/, log.csv, val.csv, curves.png); required unless --eval");
   cmd->add_option("--val-data", o->val_data_dir, "held-out set in the same layout (validation)");
   cmd->add_option("--resume", o->resume, "checkpoint to resume from (its .optim.pt/.json beside it), or 'auto'");
@@ -124,6 +124,18 @@ int main(int argc, char** argv) {
     o.kind = is_mvs ? TrainKind::kMvs : TrainKind::kStereo;
     ParseCrop(is_mvs ? mvs_crop : stereo_crop, &o.crop_height, &o.crop_width);
     o.lr_schedule = ParseLrScheduleMode(is_mvs ? mvs_schedule : stereo_schedule);
+    std::string missing;
+    if (o.eval_only) {
+      if (o.val_data_dir.empty()) missing = "--eval needs --val-data (the held-out set)";
+    } else if (o.data_dir.empty()) {
+      missing = "--data is required unless --eval";
+    } else if (o.output_dir.empty()) {
+      missing = "--out is required unless --eval";
+    }
+    if (!missing.empty()) {
+      std::cerr << "igev_train " << (is_mvs ? "mvs" : "stereo") << ": " << missing << "\n";
+      return EXIT_FAILURE;
+    }
     const TrainSummary s = RunTraining(o);
     if (o.eval_only) {
       std::cout << s.val_a_name << " " << s.val_a << "\n" << s.val_b_name << " " << s.val_b << "\nsamples "

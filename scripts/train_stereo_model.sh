@@ -25,8 +25,8 @@
 # add its number to the board stages' case pattern below).
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
-# STAGE (1 to 7: which training set, default 1), INIT (start from these weights, fresh optimiser;
-# replaces the warm start), SEED (training seed, default 2026, 2028, ..., 2033 in stages 1 to 7),
+# STAGE (1 to 8: which training set, default 1), INIT (start from these weights, fresh optimiser;
+# replaces the warm start), SEED (training seed, default 2026, 2028, ..., 2034 in stages 1 to 8),
 # THREADS (default 1: with
 # other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
 # full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
@@ -57,7 +57,11 @@ case "$STAGE" in
   # Stage 7 trains on 200 fresh board scenes (600-799) alone, in their own folder: they come from the
   # same generator as 100-599, so they serve as well and a new machine need not render those again.
   7) SEED=${SEED:-2033}; scenes=(--first-scene 600 --num-scenes 200 --slanted-planes 3); train_set=stereo_boards_600 ;;
-  *) echo "train_stereo_model: STAGE must be 1 to 7, not '$STAGE'" >&2; exit 1 ;;
+  # Stage 8 goes back to the growing set: all board scenes, 100-799 (3,500 pairs), in the board
+  # stages' folder. Where stage 7 has run, hard links of its scenes and their done-markers
+  # (cp -al) spare rendering them again.
+  8) SEED=${SEED:-2034}; scenes=(--first-scene 100 --num-scenes 700 --slanted-planes 3); train_set=stereo_boards ;;
+  *) echo "train_stereo_model: STAGE must be 1 to 8, not '$STAGE'" >&2; exit 1 ;;
 esac
 start=()
 if [ -n "$INIT" ]; then
@@ -79,6 +83,10 @@ make_texture_bank "$TEX"
   --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
 "$BIN/igev_synth" --kind stereo --out "$WORK/stereo_val" --split TEST --num-scenes 4 --frames 4 --seed 12345 \
   --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
+# The wide held-out set for choosing between finished models (model card): 40 board scenes, one frame
+# each, so that one scene's bad pixels weigh less than in the 4 scenes of stereo_val. Not used in training.
+"$BIN/igev_synth" --kind stereo --out "$WORK/stereo_val_wide" --split TEST --num-scenes 40 --frames 1 --seed 12347 \
+  --slanted-planes 3 --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
 
 "$BIN/igev_train" stereo --data "$WORK/$train_set" --val-data "$WORK/stereo_val" --out "$WORK/run_stage$STAGE" \
   --resume auto --batch 2 --crop 160x320 --iters 6 --val-iters 16 --steps "$STEPS" \

@@ -121,9 +121,12 @@ class MvsTask : public TrainTask {
     data.color_jitter = options.color_jitter;
     data.crop_height = options.crop_height;
     data.crop_width = options.crop_width;
-    train_ = std::make_unique<DtuTrainDataset>(data);
-    LOG_INFO << "MVS training set " << options.data_dir << ": " << train_->scans().size() << " scans, "
-             << train_->size() << " samples";
+    // An evaluation (eval_only) may come without a training set.
+    if (!options.data_dir.empty()) {
+      train_ = std::make_unique<DtuTrainDataset>(data);
+      LOG_INFO << "MVS training set " << options.data_dir << ": " << train_->scans().size() << " scans, "
+               << train_->size() << " samples";
+    }
     if (!options.val_data_dir.empty()) {
       DtuTrainOptions val = data;
       val.root = options.val_data_dir;
@@ -151,7 +154,7 @@ class MvsTask : public TrainTask {
 
   torch::nn::Module& net() override { return *net_; }
   std::string name() const override { return "igev_mvs"; }
-  int64_t train_size() const override { return train_->size(); }
+  int64_t train_size() const override { return train_ ? train_->size() : 0; }
   // train_mvs.py: model.train(), every BatchNorm (2-D and 3-D, backbone included) on batch statistics.
   void SetTrainMode() override { net_->train(true); }
   std::string metric_name() const override { return "abs_rel"; }

@@ -59,12 +59,15 @@ class StereoTask : public TrainTask {
     StereoDatasetOptions data;
     data.root = options.data_dir;
     data.kind = options.stereo_dataset;
-    train_ = std::make_unique<StereoDataset>(data);
-    LOG_INFO << "Stereo training set " << options.data_dir << " (" << data.kind << "): " << train_->size() << " pairs";
+    // An evaluation (eval_only) may come without a training set.
+    if (!options.data_dir.empty()) {
+      train_ = std::make_unique<StereoDataset>(data);
+      LOG_INFO << "Stereo training set " << options.data_dir << " (" << data.kind << "): " << train_->size() << " pairs";
+    }
     augment_.crop_height = options.crop_height > 0 ? options.crop_height : 320;
     augment_.crop_width = options.crop_width > 0 ? options.crop_width : 736;
     augment_.photometric = options.color_jitter;
-    if (train_->sparse()) {
+    if (train_ && train_->sparse()) {
       // SparseFlowAugmentor: ColorJitter(0.3, 0.3, saturation, hue 0.3/3.14), symmetric, spatial 0.8.
       augment_.sparse = true;
       augment_.jitter.brightness = augment_.jitter.contrast = 0.3;
@@ -88,7 +91,7 @@ class StereoTask : public TrainTask {
 
   torch::nn::Module& net() override { return *net_; }
   std::string name() const override { return "igev_stereo"; }
-  int64_t train_size() const override { return train_->size(); }
+  int64_t train_size() const override { return train_ ? train_->size() : 0; }
   std::string metric_name() const override { return "epe"; }
   std::string val_a_name() const override { return "epe"; }
   std::string val_b_name() const override { return "bad3_pct"; }

@@ -31,7 +31,7 @@ class TrainTask {
   virtual torch::nn::Module& net() = 0;
   // "igev_mvs" / "igev_stereo".
   virtual std::string name() const = 0;
-  virtual int64_t train_size() const = 0;
+  virtual int64_t train_size() const = 0;  // 0 without a training set (evaluation only)
   // module.train() plus the task's BatchNorm policy (stereo: freeze_bn).
   virtual void SetTrainMode() = 0;
   // Loads the batch of samples `indices` with the training randomisation drawn from

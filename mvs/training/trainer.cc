@@ -127,7 +127,7 @@ std::string Fixed(double v, int digits) {
 }  // namespace
 
 void TrainOptions::Check() const {
-  THROW_CHECK(!data_dir.empty()) << "TrainOptions.data_dir is empty";
+  THROW_CHECK(eval_only || !data_dir.empty()) << "TrainOptions.data_dir is empty (the training set; only --eval goes without)";
   THROW_CHECK(eval_only || !output_dir.empty()) << "TrainOptions.output_dir is empty";
   THROW_CHECK(!eval_only || !val_data_dir.empty()) << "TrainOptions: evaluation needs val_data_dir";
   THROW_CHECK_GE(steps, 1) << "TrainOptions.steps";
@@ -307,16 +307,6 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
   }
   net.to(device);
 
-  OneCycleOptions cycle;
-  cycle.max_lr = options.lr;
-  cycle.total_steps = options.schedule_steps > 0 ? options.schedule_steps : options.steps + 100;
-  const OneCycleLR schedule(cycle);
-  const int64_t steps_per_epoch = std::max<int64_t>(1, task->train_size() / options.batch_size);
-  LOG_INFO << "steps " << options.steps << ", batch " << options.batch_size << ", " << steps_per_epoch
-           << " steps per epoch, iterations " << options.iterations << ", LR " << options.lr << " one-cycle ("
-           << LrScheduleModeName(options.lr_schedule) << ", total " << cycle.total_steps << "), threads " << threads
-           << ", device " << options.device << (options.bf16 ? ", bf16 autocast" : "");
-
   TrainSummary summary;
   summary.val_a_name = task->val_a_name();
   summary.val_b_name = task->val_b_name();
@@ -333,6 +323,17 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
              << options.val_iterations << " iterations, " << FormatDuration(summary.seconds) << ")";
     return summary;
   }
+
+  OneCycleOptions cycle;
+  cycle.max_lr = options.lr;
+  cycle.total_steps = options.schedule_steps > 0 ? options.schedule_steps : options.steps + 100;
+  const OneCycleLR schedule(cycle);
+  const int64_t steps_per_epoch = std::max<int64_t>(1, task->train_size() / options.batch_size);
+  LOG_INFO << "steps " << options.steps << ", batch " << options.batch_size << ", " << steps_per_epoch
+           << " steps per epoch, iterations " << options.iterations << ", LR " << options.lr << " one-cycle ("
+           << LrScheduleModeName(options.lr_schedule) << ", total " << cycle.total_steps << "), threads " << threads
+           << ", device " << options.device << (options.bf16 ? ", bf16 autocast" : "");
+
   TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_a_name(), task->val_b_name());
   summary.first_step = summary.last_step = state.step;
   g_stop_signal.store(0);

@@ -1,8 +1,8 @@
 // The trainer on a tiny synthetic DTU-layout set (igev_synthetic): a few steps on a fixed sample
 // reduce the loss, a checkpoint written by the trainer loads back strictly and bit-exactly (and its
-// fp16 export loads exactly as float16-rounded values), and a run resumed from a checkpoint
-// reproduces the uninterrupted run's next step (weights and optimiser state bit-identical); averaged
-// checkpoints are the weighted mean of their inputs.
+// fp16 export loads exactly as float16-rounded values; evaluating it needs no training set), and a
+// run resumed from a checkpoint reproduces the uninterrupted run's next step (weights and optimiser
+// state bit-identical); averaged checkpoints are the weighted mean of their inputs.
 #include <torch/torch.h>
 
 #include <gtest/gtest.h>
@@ -133,6 +133,26 @@ TEST(Trainer, CheckpointLoadsBackStrictlyAndBitExactly) {
     EXPECT_TRUE(torch::equal(m16.at(name), expected)) << name;
   }
   EXPECT_LT(std::filesystem::file_size(half), std::filesystem::file_size(ckpt) * 0.55);
+
+  // Evaluating the checkpoint needs only the held-out set: without a training set the figures are
+  // those with one (the training set is not read in an evaluation), and training without one is refused.
+  TrainOptions e = TinyOptions("");
+  e.eval_only = true;
+  e.init_weights = ckpt;
+  e.val_data_dir = TinyMvsSet();
+  e.val_samples = 0;
+  e.val_iterations = 2;
+  const TrainSummary with_training_set = RunTraining(e);
+  e.data_dir = "";
+  const TrainSummary alone = RunTraining(e);
+  EXPECT_EQ(alone.val_count, 10);  // 2 scans x 5 reference views, one light
+  EXPECT_EQ(alone.val_count, with_training_set.val_count);
+  EXPECT_GT(alone.val_a, 0.0);
+  EXPECT_NEAR(alone.val_a, with_training_set.val_a, 1e-9 * with_training_set.val_a);
+  EXPECT_NEAR(alone.val_b, with_training_set.val_b, 1e-9);
+  e.eval_only = false;
+  e.output_dir = out;
+  EXPECT_THROW(RunTraining(e), Error);
 }
 
 TEST(Trainer, ResumeReproducesTheNextStep) {
