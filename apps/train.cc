@@ -34,7 +34,7 @@ void ParseCrop(const std::string& text, int* height, int* width) {
 }
 
 void AddTrainOptions(CLI::App* cmd, igev::training::TrainOptions* o, std::string* crop, std::string* schedule) {
-  cmd->add_option("--data", o->data_dir, "training data root; required unless --eval");
+  cmd->add_option("--data", o->data_dir, "training data root; required unless --eval (which does not read it)");
   cmd->add_option("--out", o->output_dir, "output folder (checkpoints/, log.csv, val.csv, curves.png); required unless --eval");
   cmd->add_option("--val-data", o->val_data_dir, "held-out set in the same layout (validation)");
   cmd->add_option("--resume", o->resume, "checkpoint to resume from (its .optim.pt/.json beside it), or 'auto'");

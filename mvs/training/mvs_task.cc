@@ -121,8 +121,8 @@ class MvsTask : public TrainTask {
     data.color_jitter = options.color_jitter;
     data.crop_height = options.crop_height;
     data.crop_width = options.crop_width;
-    // An evaluation (eval_only) may come without a training set.
-    if (!options.data_dir.empty()) {
+    // An evaluation (eval_only) reads only the held-out set.
+    if (!options.eval_only) {
       train_ = std::make_unique<DtuTrainDataset>(data);
       LOG_INFO << "MVS training set " << options.data_dir << ": " << train_->scans().size() << " scans, "
                << train_->size() << " samples";

@@ -59,8 +59,8 @@ class StereoTask : public TrainTask {
     StereoDatasetOptions data;
     data.root = options.data_dir;
     data.kind = options.stereo_dataset;
-    // An evaluation (eval_only) may come without a training set.
-    if (!options.data_dir.empty()) {
+    // An evaluation (eval_only) reads only the held-out set.
+    if (!options.eval_only) {
       train_ = std::make_unique<StereoDataset>(data);
       LOG_INFO << "Stereo training set " << options.data_dir << " (" << data.kind << "): " << train_->size() << " pairs";
     }

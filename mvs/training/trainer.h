@@ -28,7 +28,7 @@ enum class TrainKind { kMvs, kStereo };
 struct TrainOptions {
   TrainKind kind = TrainKind::kMvs;
   std::string data_dir;        // MVS: DTU training layout; stereo: Scene Flow / KITTI / Middlebury root;
-                               // may be empty with eval_only (not read then)
+                               // not read with eval_only, and may be empty then
   std::string output_dir;
   std::string val_data_dir;    // held-out set (same layout); "" = no validation
   std::string resume;          // a checkpoint (.ckpt, with its .optim.pt/.json), "auto" = the latest

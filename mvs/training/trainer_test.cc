@@ -134,8 +134,8 @@ TEST(Trainer, CheckpointLoadsBackStrictlyAndBitExactly) {
   }
   EXPECT_LT(std::filesystem::file_size(half), std::filesystem::file_size(ckpt) * 0.55);
 
-  // Evaluating the checkpoint needs only the held-out set: without a training set the figures are
-  // those with one (the training set is not read in an evaluation), and training without one is refused.
+  // Evaluating the checkpoint reads only the held-out set: the figures are the same with a training
+  // set named and without one, and training without one is refused.
   TrainOptions e = TinyOptions("");
   e.eval_only = true;
   e.init_weights = ckpt;
