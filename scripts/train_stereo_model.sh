@@ -16,7 +16,9 @@
 # own scenes) is not shipped: from the shipped file, STEPS=700 at the default peak learning rate and
 # STEPS=1000 with an extra argument --lr 5e-5 both ended worse than stage 6 (2014 Q bad-2 17.0% and
 # 16.1% against 15.9%; held-out EPE on 8 pairs 7.5 and 5.9 px against 4.4), and `igev_train average`
-# of stage 6 and the second was worse than stage 6 on the held-out set (model card). Each stage
+# of stage 6 and the second was worse than stage 6 on the held-out set (model card). Stage 8 (the
+# growing set again, scenes 100-799), STEPS=500 from the shipped file, was worse than stage 6 on both
+# held-out sets; the 3-way average of stage 6, the 5e-5 run and stage 8 was 3% better (not shipped). Each stage
 # trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stages 3 to 6 likewise, each on those and 100 more
