@@ -15,8 +15,9 @@
 # (stages 2 to 6 started from the float16 export of the checkpoint, shipped before them). Stage 7 (its
 # own scenes) is not shipped: from the shipped file, STEPS=700 at the default peak learning rate and
 # STEPS=1000 with an extra argument --lr 5e-5 both ended worse than stage 6 (2014 Q bad-2 17.0% and
-# 16.1% against 15.9%; held-out EPE on 8 pairs 7.5 and 5.9 px against 4.4), and `igev_train average`
-# of stage 6 and the second was worse than stage 6 on the held-out set (model card). Stage 8 (the
+# 16.1% against 15.9%; stereo_val EPE on 8 pairs 7.5 and 5.9 px against 4.4, from one scene of it; on
+# the wide set the second is better, 3.42 against 3.66 px), and `igev_train average` of stage 6 and the
+# second was worse than stage 6 on stereo_val, better on the wide set (model card). Stage 8 (the
 # growing set again, scenes 100-799), STEPS=500 from the shipped file, was worse than stage 6 on both
 # held-out sets; the 3-way average of stage 6, the 5e-5 run and stage 8 was 3% better (not shipped). Each stage
 # trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse the scenes.
