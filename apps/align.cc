@@ -7,9 +7,8 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "apps/app_util.h"
 #include "eval/alignment/align.h"
-#include "io/base/check.h"
-#include "io/base/logging.h"
 
 int main(int argc, char** argv) {
   igev::align::AlignOptions options;
@@ -43,19 +42,13 @@ int main(int argc, char** argv) {
                  "a camera is an outlier above this multiple of the median error");
   CLI11_PARSE(app, argc, argv);
 
-  try {
+  return igev::apps::RunReportingErrors("igev_align", [&] {
     options.reference_format = igev::align::ReferenceFormatFromName(reference_format);
     options.estimation.loss = igev::align::RobustLossFromName(loss);
     options.write_model = !no_model;
     const igev::align::AlignResult result = igev::align::AlignReconstruction(options);
     std::cout << igev::align::AlignmentReportMarkdown(result);
     for (const auto& file : result.written_files) std::cout << "wrote " << file << "\n";
-  } catch (const igev::DataError& e) {
-    LOG_ERROR << "bad input: " << e.what();
-    return EXIT_FAILURE;
-  } catch (const std::exception& e) {
-    LOG_ERROR << e.what();
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

@@ -1,7 +1,10 @@
 #include "apps/app_util.h"
 
 #include <cstdlib>
+#include <exception>
+#include <iostream>
 
+#include "io/base/check.h"
 #include "io/base/file_util.h"
 
 namespace igev::apps {
@@ -18,6 +21,17 @@ std::string DefaultModelPath(const std::string& name) {
     if (FileExists(path)) return path;
   }
   return "";
+}
+
+int RunReportingErrors(const char* program, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const DataError& e) {
+    std::cerr << program << ": bad input: " << e.what() << std::endl;
+  } catch (const std::exception& e) {
+    std::cerr << program << ": error: " << e.what() << std::endl;
+  }
+  return EXIT_FAILURE;
 }
 
 }  // namespace igev::apps

@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/app_util.h"
 #include "apps/bench_util.h"
 #include "eval/dtu_eval_run.h"
 #include "eval/mat_reader.h"
@@ -185,7 +186,7 @@ int main(int argc, char** argv) {
   app.add_option("--child-run", child_run, "internal: run index")->group("");
   CLI11_PARSE(app, argc, argv);
 
-  try {
+  return igev::apps::RunReportingErrors("igev_bench_dtu_eval", [&] {
     if (child_mode == "generate") {
       Generate(dir, gt_points, pred_points);
       return EXIT_SUCCESS;
@@ -243,9 +244,6 @@ int main(int argc, char** argv) {
                   no_clouds ? ", no error clouds" : ", error clouds written");
     std::cout << summary;
     if (temp_dir && !keep) std::filesystem::remove_all(dir);
-  } catch (const std::exception& e) {
-    LOG_ERROR << e.what();
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

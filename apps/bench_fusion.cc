@@ -31,6 +31,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "apps/app_util.h"
 #include "fusion/fusion.h"
 #include "io/base/check.h"
 #include "io/base/file_util.h"
@@ -248,7 +249,7 @@ int main(int argc, char** argv) {
   app.add_option("--child", child_views, "(internal) fuse this many views of --dir and exit");
   CLI11_PARSE(app, argc, argv);
 
-  try {
+  return igev::apps::RunReportingErrors("igev_bench_fusion", [&] {
     fusion::FusionOptions options;
     options.mode = fusion::ParseFusionMode(mode);
     options.num_threads = threads;
@@ -336,8 +337,5 @@ int main(int argc, char** argv) {
     if (temporary && !keep) std::filesystem::remove_all(scene.dir);
     if (failed) std::fprintf(stderr, "bench_fusion: a run failed or exceeded %.0f MiB\n", max_rss_mib);
     return failed ? 1 : 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "igev_bench_fusion: %s\n", e.what());
-    return 1;
-  }
+  });
 }

@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/app_util.h"
 #include "apps/bench_util.h"
 #include "io/base/check.h"
 #include "io/base/file_util.h"
@@ -134,7 +135,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--adaptive-min", adaptive_min, "--adaptive: iterations always run")->check(CLI::Range(1, 1000));
   CLI11_PARSE(app, argc, argv);
-  try {
+  return igev::apps::RunReportingErrors("igev_bench_stereo", [&] {
     const auto sizes = ParseSizes(sizes_text);
     const std::vector<int> iters_list = ParseInts(iters_text);
     const int num_threads = core::SetNumThreads(threads);
@@ -340,9 +341,6 @@ int main(int argc, char** argv) {
     if (!json_path.empty()) {
       WriteFileAtomically(json_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; }, /*binary=*/false);
     }
-  } catch (const std::exception& e) {
-    std::cerr << "bench_stereo: error: " << e.what() << std::endl;
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "apps/app_util.h"
 #include "eval/cloud_eval.h"
 #include "io/base/check.h"
 #include "io/base/logging.h"
@@ -35,7 +36,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-error-clouds", no_clouds,
                "with --out, do not write pred_error.ply / gt_error.ply (coloured white -> red at the largest threshold)");
   CLI11_PARSE(app, argc, argv);
-  try {
+  return igev::apps::RunReportingErrors("igev_eval_cloud", [&] {
     igev::eval::CloudEvalDetails details;
     const igev::eval::CloudEvalMetrics metrics = igev::eval::EvaluateCloudFiles(pred, gt, options, &details);
     std::cout << igev::eval::FormatCloudEvalMarkdown(metrics, pred, gt) << std::flush;
@@ -48,9 +49,6 @@ int main(int argc, char** argv) {
         LOG_INFO << "Wrote " << out << "/pred_error.ply and gt_error.ply (red at " << saturation << " and beyond)";
       }
     }
-  } catch (const std::exception& e) {
-    std::cerr << "igev_eval_cloud: error: " << e.what() << std::endl;
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

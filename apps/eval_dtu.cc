@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "apps/app_util.h"
 #include "eval/dtu_eval_run.h"
 #include "io/base/check.h"
 #include "io/base/logging.h"
@@ -57,7 +58,7 @@ int main(int argc, char** argv) {
     return EXIT_FAILURE;
   }
 
-  try {
+  return igev::apps::RunReportingErrors("igev_eval_dtu", [&] {
     options.eval.mode = igev::eval::ParseDtuEvalMode(mode);
     options.write_error_clouds = !no_clouds;
     const igev::eval::DtuEvalReport report = igev::eval::RunDtuEval(options);
@@ -66,12 +67,6 @@ int main(int argc, char** argv) {
       LOG_ERROR << report.num_failed << " of " << report.scans.size() << " scans failed (see the table)";
       return 2;
     }
-  } catch (const igev::DataError& e) {
-    LOG_ERROR << "bad input: " << e.what();
-    return EXIT_FAILURE;
-  } catch (const std::exception& e) {
-    LOG_ERROR << e.what();
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
   sgbm.use_color = !gray;
   sgbm.fill_invalid = !no_fill;
 
-  try {
+  return igev::apps::RunReportingErrors("igev_eval_stereo", [&] {
     options.dataset = eval::ParseStereoDataset(dataset);
     sgbm.mode = eval::ParseSgbmMode(sgbm_mode);
     std::vector<std::unique_ptr<eval::StereoMethod>> owned;
@@ -137,12 +137,6 @@ int main(int argc, char** argv) {
       LOG_ERROR << report.num_failed << " (pair, method) evaluations failed (see the tables)";
       return 2;
     }
-  } catch (const DataError& e) {
-    LOG_ERROR << "bad input: " << e.what();
-    return EXIT_FAILURE;
-  } catch (const std::exception& e) {
-    LOG_ERROR << e.what();
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "apps/app_util.h"
 #include "apps/fusion_limit_flags.h"
 #include "fusion/fusion.h"
 #include "fusion/meshing.h"
@@ -75,7 +76,7 @@ int main(int argc, char** argv) {
   app.add_option("--mesh-density-quantile", mesh_options.density_quantile, "trim vertices below this density quantile");
   CLI11_PARSE(app, argc, argv);
 
-  try {
+  return igev::apps::RunReportingErrors("igev_fuse", [&] {
     options.mode = fusion::ParseFusionMode(mode);
     options.dynamic_search = search == "recompute" ? fusion::DynamicSearch::kRecompute : fusion::DynamicSearch::kOnePass;
     if (!std::isnan(log_scale)) options.dynamic_log_scale = log_scale;
@@ -114,12 +115,6 @@ int main(int argc, char** argv) {
       LOG_INFO << "mesh: " << stats.vertices << " vertices, " << stats.triangles << " triangles -> "
                << JoinPath(output_dir, "meshed-poisson.ply");
     }
-  } catch (const DataError& e) {
-    LOG_ERROR << "bad input: " << e.what();
-    return EXIT_FAILURE;
-  } catch (const std::exception& e) {
-    LOG_ERROR << e.what();
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "apps/app_util.h"
 #include "fusion/meshing.h"
 #include "io/base/check.h"
 #include "io/base/logging.h"
@@ -33,16 +34,10 @@ int main(int argc, char** argv) {
   app.add_option("--normal-neighbors", options.normal_neighbors, "k for normal estimation when the cloud has none");
   app.add_option("--threads", options.num_threads, "Poisson threads (0: all cores; default 1, OpenMP is slow on a busy machine)");
   CLI11_PARSE(app, argc, argv);
-  try {
+  return igev::apps::RunReportingErrors("igev_mesh", [&] {
     const fusion::MeshingStats stats = fusion::RunMeshing(input, output, obj, options);
     LOG_INFO << "mesh: " << stats.vertices << " vertices, " << stats.triangles << " triangles -> " << output
              << (obj.empty() ? "" : " and " + obj);
-  } catch (const DataError& e) {
-    LOG_ERROR << "bad input: " << e.what();
-    return EXIT_FAILURE;
-  } catch (const std::exception& e) {
-    LOG_ERROR << e.what();
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

@@ -168,7 +168,7 @@ int main(int argc, char** argv) {
   AddFusionOptions(run, fusion_flags, fusion_options);
 
   CLI11_PARSE(app, argc, argv);
-  try {
+  return igev::apps::RunReportingErrors("igev_mvs", [&] {
     if (depth->parsed() || fuse->parsed()) {
       if (in.workspace.empty() && in.dtu.empty()) throw Error("give --workspace or --dtu");
     }
@@ -208,9 +208,6 @@ int main(int argc, char** argv) {
                << ", depth_summary.json, fusion_summary.json";
       return EXIT_SUCCESS;
     }
-  } catch (const std::exception& e) {
-    std::cerr << "igev_mvs: error: " << e.what() << std::endl;
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

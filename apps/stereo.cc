@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   options.write_color = !no_color;
   options.write_depth = !no_depth;
   options.write_cloud = !no_cloud;
-  try {
+  return igev::apps::RunReportingErrors("igev_stereo", [&] {
     Timer timer;
     if (options.matcher.weights.empty()) {
       options.matcher.weights = apps::DefaultModelPath("igev_stereo");
@@ -74,9 +74,6 @@ int main(int argc, char** argv) {
     const auto results = stereo::RunStereo(options);
     LOG_INFO << results.size() << " pair(s) done in " << FormatDuration(timer.ElapsedSeconds()) << ", outputs in "
              << options.output_dir;
-  } catch (const std::exception& e) {
-    std::cerr << "igev_stereo: error: " << e.what() << std::endl;
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

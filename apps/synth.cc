@@ -11,8 +11,7 @@
 #include <cstdlib>
 #include <iostream>
 
-#include "io/base/check.h"
-#include "io/base/logging.h"
+#include "apps/app_util.h"
 #include "io/synthetic/datasets.h"
 
 int main(int argc, char** argv) {
@@ -68,7 +67,7 @@ int main(int argc, char** argv) {
   app.add_flag("--overwrite", overwrite, "re-render scenes that are already finished");
   CLI11_PARSE(app, argc, argv);
 
-  try {
+  return igev::apps::RunReportingErrors("igev_synth", [&] {
     if (kind == "demo") {
       DemoSceneOptions options;
       options.output_dir = output_dir;
@@ -130,12 +129,6 @@ int main(int argc, char** argv) {
       GenerateStereoSet(options);
       std::cout << "Stereo set written to " << output_dir << "\n";
     }
-  } catch (const igev::DataError& e) {
-    LOG_ERROR << "bad input: " << e.what();
-    return EXIT_FAILURE;
-  } catch (const std::exception& e) {
-    LOG_ERROR << e.what();
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }

@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "apps/app_util.h"
 #include "io/base/check.h"
-#include "io/base/logging.h"
 #include "mvs/training/trainer.h"
 
 namespace {
@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
   avg->add_option("--out", average_out, "output checkpoint")->required();
   avg->add_flag("--fp16", average_fp16, "store floating tensors as float16");
   CLI11_PARSE(app, argc, argv);
-  try {
+  return igev::apps::RunReportingErrors("igev_train", [&] {
     if (*exp) {
       ExportCheckpoint(export_in, export_out, fp16);
       return EXIT_SUCCESS;
@@ -144,12 +144,6 @@ int main(int argc, char** argv) {
     }
     std::cout << "steps " << s.first_step << " -> " << s.last_step << ", " << s.steps_per_hour
               << " steps/hour, last loss " << s.last_loss << ", checkpoint " << s.last_checkpoint << "\n";
-  } catch (const igev::DataError& e) {
-    std::cerr << "data error: " << e.what() << "\n";
-    return EXIT_FAILURE;
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return EXIT_FAILURE;
-  }
-  return EXIT_SUCCESS;
+    return EXIT_SUCCESS;
+  });
 }
