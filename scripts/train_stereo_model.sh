@@ -5,21 +5,26 @@
 #
 #   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
 #
-# The shipped model is six such runs (model card):
+# The shipped model is the average of stage 6 and stage 8 (model card):
 #   STEPS=800 scripts/train_stereo_model.sh W                       # stage 1: warm start from the MVS model
 #   STAGE=2 INIT=W/run_stage1/checkpoints/step_0000800.ckpt STEPS=900 scripts/train_stereo_model.sh W
 #   STAGE=3 INIT=W/run_stage2/checkpoints/step_0000900.ckpt STEPS=900 scripts/train_stereo_model.sh W
 #   STAGE=4 INIT=W/run_stage3/checkpoints/step_0000900.ckpt STEPS=1000 scripts/train_stereo_model.sh W
 #   STAGE=5 INIT=W/run_stage4/checkpoints/step_0001000.ckpt STEPS=1000 scripts/train_stereo_model.sh W
 #   STAGE=6 INIT=W/run_stage5/checkpoints/step_0001000.ckpt STEPS=1000 scripts/train_stereo_model.sh W
+#   igev_train export --in W/run_stage6/checkpoints/step_0001000.ckpt --out W/s6.ckpt --fp16
+#   STAGE=8 INIT=W/s6.ckpt STEPS=1000 scripts/train_stereo_model.sh W
+#   igev_train export --in W/run_stage8/checkpoints/step_0001000.ckpt --out W/s8.ckpt --fp16
+#   igev_train average --in W/s6.ckpt W/s8.ckpt --out data/models/igev_stereo.ckpt --fp16
 # (stages 2 to 6 started from the float16 export of the checkpoint, shipped before them). Stage 7 (its
 # own scenes) is not shipped: from the shipped file, STEPS=700 at the default peak learning rate and
 # STEPS=1000 with an extra argument --lr 5e-5 both ended worse than stage 6 (2014 Q bad-2 17.0% and
 # 16.1% against 15.9%; stereo_val EPE on 8 pairs 7.5 and 5.9 px against 4.4, from one scene of it; on
 # the wide set the second is better, 3.42 against 3.66 px), and `igev_train average` of stage 6 and the
 # second was worse than stage 6 on stereo_val, better on the wide set (model card). Stage 8 (the
-# growing set again, scenes 100-799), STEPS=500 from the shipped file, was worse than stage 6 on both
-# held-out sets; the 3-way average of stage 6, the 5e-5 run and stage 8 was 3% better (not shipped). Each stage
+# growing set again, scenes 100-799), STEPS=500 from stage 6, was worse than stage 6 on both
+# held-out sets; the 3-way average of stage 6, the 5e-5 run and stage 8 was 3% better (not shipped).
+# STEPS=1000 and the average with stage 6 was 5.1% better (mean EPE over both held-out sets): shipped. Each stage
 # trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stages 3 to 6 likewise, each on those and 100 more
