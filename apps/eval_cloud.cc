@@ -15,7 +15,6 @@
 
 #include "apps/app_util.h"
 #include "eval/cloud_eval.h"
-#include "io/base/check.h"
 #include "io/base/logging.h"
 
 int main(int argc, char** argv) {

@@ -14,7 +14,6 @@
 
 #include "apps/app_util.h"
 #include "eval/dtu_eval_run.h"
-#include "io/base/check.h"
 #include "io/base/logging.h"
 
 int main(int argc, char** argv) {

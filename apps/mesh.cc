@@ -10,7 +10,6 @@
 
 #include "apps/app_util.h"
 #include "fusion/meshing.h"
-#include "io/base/check.h"
 #include "io/base/logging.h"
 
 int main(int argc, char** argv) {
