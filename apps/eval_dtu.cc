@@ -14,6 +14,7 @@
 
 #include "apps/app_util.h"
 #include "eval/dtu_eval_run.h"
+#include "io/base/check.h"
 #include "io/base/logging.h"
 
 int main(int argc, char** argv) {
@@ -48,16 +49,14 @@ int main(int argc, char** argv) {
                  "shuffle the prediction with this seed before thinning (default: keep input order)");
   app.add_option("--threads", options.eval.num_threads, "worker threads (default 2)");
   CLI11_PARSE(app, argc, argv);
-  if (pred->empty() == pred_dir->empty()) {
-    LOG_ERROR << "give either --pred (one file) or --pred-dir (one file per scan)";
-    return EXIT_FAILURE;
-  }
-  if (!pred->empty() && scans->empty()) {
-    LOG_ERROR << "--pred scores one scan: give its id with --scans (e.g. --scans 1)";
-    return EXIT_FAILURE;
-  }
-
   return igev::apps::RunReportingErrors("igev_eval_dtu", [&] {
+    // Flag-level twins of RunDtuEval's checks, so that the message names the flags.
+    if (pred->empty() == pred_dir->empty()) {
+      throw igev::Error("give either --pred (one file) or --pred-dir (one file per scan)");
+    }
+    if (!pred->empty() && scans->empty()) {
+      throw igev::Error("--pred scores one scan: give its id with --scans (e.g. --scans 1)");
+    }
     options.eval.mode = igev::eval::ParseDtuEvalMode(mode);
     options.write_error_clouds = !no_clouds;
     const igev::eval::DtuEvalReport report = igev::eval::RunDtuEval(options);
