@@ -260,10 +260,13 @@ int main(int argc, char** argv) {
       const auto start = std::chrono::steady_clock::now();
       const fusion::FusionSummary summary = fusion::RunFusion(input, options, out);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      std::ofstream result(JoinPath(scene.dir, "result_" + std::to_string(child_views) + ".txt"));
+      const std::string result_path = JoinPath(scene.dir, "result_" + std::to_string(child_views) + ".txt");
+      std::ofstream result(result_path);
       result << summary.num_points << ' ' << seconds << '\n';
+      result.close();
       std::filesystem::remove_all(out);  // the clouds of 500 views take space, not needed
-      return result.good() ? 0 : 1;
+      THROW_CHECK(result.good()) << result_path << ": could not write the child's result";
+      return 0;
     }
 
     std::vector<int> counts;

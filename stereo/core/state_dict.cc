@@ -231,6 +231,9 @@ PartialLoad LoadStateDictMatching(torch::nn::Module& module, const NamedTorchTen
   };
   PartialLoad result;
   std::unordered_set<std::string> loaded;
+  // An aliased module's tensor is loaded under either of its names (one storage), so "untouched"
+  // goes by tensor, not by name.
+  std::unordered_set<const void*> loaded_tensors;
   torch::NoGradGuard no_grad;
   for (const auto& [name, t] : tensors) {
     if (!selected(name)) continue;
@@ -242,9 +245,10 @@ PartialLoad LoadStateDictMatching(torch::nn::Module& module, const NamedTorchTen
     }
     it->second.copy_(t);
     result.loaded.push_back(name);
+    loaded_tensors.insert(it->second.unsafeGetTensorImpl());
   }
   for (const auto& [name, t] : ModuleStateDict(module)) {
-    if (!loaded.count(name)) result.untouched.push_back(name);
+    if (!loaded_tensors.count(t.unsafeGetTensorImpl())) result.untouched.push_back(name);
   }
   return result;
 }

@@ -74,7 +74,9 @@ struct PartialLoad {
   std::vector<std::string> loaded;
   std::vector<std::string> skipped;   // in the file and selected by prefix, but absent from the module,
                                       // of another shape or dtype class, or a repeated name
-  std::vector<std::string> untouched; // module entries not loaded (left at their initialisation)
+  std::vector<std::string> untouched; // module entries not loaded under any of their names (left at
+                                      // their initialisation; an aliased tensor loaded under one name
+                                      // is loaded)
 };
 PartialLoad LoadStateDictMatching(torch::nn::Module& module, const NamedTorchTensors& tensors,
                                   const std::vector<std::string>& prefixes = {});

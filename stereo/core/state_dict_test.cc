@@ -209,6 +209,20 @@ TEST(StateDict, WarmStartCopiesOnlyMatchingNamesAndShapes) {
   EXPECT_EQ(target->bn1->num_batches_tracked.item<int64_t>(), 7);
   EXPECT_TRUE(torch::equal(target->head[1]->as<nn::Conv2d>()->weight, head_before));
 
+  // A file that names the aliased BatchNorm only as norm3 (not downsample.1) still loads it: its
+  // downsample.1 entries share norm3's tensors, so they are neither untouched nor left behind.
+  NamedTorchTensors without_alias;
+  for (const auto& [name, t] : tensors) {
+    if (name.rfind("layer1.downsample.1.", 0) != 0) without_alias.emplace_back(name, t);
+  }
+  ASSERT_LT(without_alias.size(), tensors.size());
+  TinyNet fresh(/*out_channels=*/6);
+  const PartialLoad by_one_name = LoadStateDictMatching(*fresh, without_alias);
+  EXPECT_TRUE(by_one_name.skipped.empty());
+  EXPECT_TRUE(by_one_name.untouched.empty());
+  EXPECT_TRUE(torch::equal(fresh->layer1->downsample[1]->as<nn::BatchNorm2d>()->running_var,
+                           source->layer1->norm3->running_var));
+
   TinyNet narrow(/*out_channels=*/6);
   const torch::Tensor conv1_before = narrow->layer1->conv1->weight.clone();
   const PartialLoad stem_only = LoadStateDictMatching(*narrow, tensors, {"conv_stem.", "bn1."});
