@@ -132,10 +132,7 @@ int main(int argc, char** argv) {
     } else if (o.output_dir.empty()) {
       missing = "--out is required unless --eval";
     }
-    if (!missing.empty()) {
-      std::cerr << "igev_train " << (is_mvs ? "mvs" : "stereo") << ": " << missing << "\n";
-      return EXIT_FAILURE;
-    }
+    if (!missing.empty()) throw igev::Error(std::string(is_mvs ? "mvs" : "stereo") + ": " + missing);
     const TrainSummary s = RunTraining(o);
     if (o.eval_only) {
       std::cout << s.val_a_name << " " << s.val_a << "\n" << s.val_b_name << " " << s.val_b << "\nsamples "
