@@ -5,7 +5,7 @@
 #
 #   scripts/train_stereo_model.sh WORK [extra igev_train arguments]
 #
-# The shipped model is the average of stage 6 and stage 8 (model card):
+# The shipped model is the average of "stage 9" and the average of stages 6 and 8 (model card):
 #   STEPS=800 scripts/train_stereo_model.sh W                       # stage 1: warm start from the MVS model
 #   STAGE=2 INIT=W/run_stage1/checkpoints/step_0000800.ckpt STEPS=900 scripts/train_stereo_model.sh W
 #   STAGE=3 INIT=W/run_stage2/checkpoints/step_0000900.ckpt STEPS=900 scripts/train_stereo_model.sh W
@@ -15,7 +15,10 @@
 #   igev_train export --in W/run_stage6/checkpoints/step_0001000.ckpt --out W/s6.ckpt --fp16
 #   STAGE=8 INIT=W/s6.ckpt STEPS=1000 scripts/train_stereo_model.sh W
 #   igev_train export --in W/run_stage8/checkpoints/step_0001000.ckpt --out W/s8.ckpt --fp16
-#   igev_train average --in W/s6.ckpt W/s8.ckpt --out data/models/igev_stereo.ckpt --fp16
+#   igev_train average --in W/s6.ckpt W/s8.ckpt --out W/s68.ckpt --fp16          # shipped in session 16
+#   STAGE=8 RUN=run_stage9 INIT=W/s68.ckpt SEED=2041 STEPS=1000 scripts/train_stereo_model.sh W
+#   igev_train export --in W/run_stage9/checkpoints/step_0001000.ckpt --out W/s9.ckpt --fp16
+#   igev_train average --in W/s68.ckpt W/s9.ckpt --out data/models/igev_stereo.ckpt --fp16
 # (stages 2 to 6 started from the float16 export of the checkpoint, shipped before them). Stage 7 (its
 # own scenes) is not shipped: from the shipped file, STEPS=700 at the default peak learning rate and
 # STEPS=1000 with an extra argument --lr 5e-5 both ended worse than stage 6 (2014 Q bad-2 17.0% and
@@ -24,17 +27,20 @@
 # second was worse than stage 6 on stereo_val, better on the wide set (model card). Stage 8 (the
 # growing set again, scenes 100-799), STEPS=500 from stage 6, was worse than stage 6 on both
 # held-out sets; the 3-way average of stage 6, the 5e-5 run and stage 8 was 3% better (not shipped).
-# STEPS=1000 and the average with stage 6 was 5.1% better (mean EPE over both held-out sets): shipped. Each stage
-# trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse the scenes.
+# STEPS=1000 and the average with stage 6 was 5.1% better (mean EPE over both held-out sets): shipped.
+# Stage 9 (stage 8 again, from that average; it ran in session 17 as run_stage8, before RUN existed)
+# averaged with its start was 6.6% better again: shipped. Each stage trains in its own WORK/run_stageN,
+# so one WORK serves all stages and later stages reuse the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stages 3 to 6 likewise, each on those and 100 more
-# (200-299, 300-399, 400-499, then 500-599). To go on from the shipped model, use STAGE=6 with
-# INIT=data/models/igev_stereo.ckpt and a new SEED, or add a stage with new scenes (600 and up:
-# add its number to the board stages' case pattern below).
+# (200-299, 300-399, 400-499, then 500-599). To go on from the shipped model, use STAGE=8 with
+# RUN=<a new folder>, INIT=data/models/igev_stereo.ckpt and a new SEED, then average with it, or add
+# a stage with new scenes (600 and up: add its number to the board stages' case pattern below).
 #
 # Environment: STEPS (total steps of the one-cycle run, default 20000; the schedule spans STEPS + 100),
 # STAGE (1 to 8: which training set, default 1), INIT (start from these weights, fresh optimiser;
 # replaces the warm start), SEED (training seed, default 2026, 2028, ..., 2034 in stages 1 to 8),
+# RUN (the run folder under WORK, default run_stageN: give another to train a stage again),
 # THREADS (default 1: with
 # other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
 # full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
@@ -55,6 +61,7 @@ STEPS=${STEPS:-20000}
 THREADS=${THREADS:-1}
 STAGE=${STAGE:-1}
 WARM_START=${WARM_START-data/models/igev_mvs.ckpt}
+RUN=${RUN:-run_stage$STAGE}
 case "$STAGE" in
   1) SEED=${SEED:-2026}; scenes=(--first-scene 0 --num-scenes 100); train_set=stereo_train ;;
   # The board stages: stage 2 renders scenes 100-199 and each later stage grows that set by the next
@@ -96,7 +103,7 @@ make_texture_bank "$TEX"
 "$BIN/igev_synth" --kind stereo --out "$WORK/stereo_val_wide" --split TEST --num-scenes 40 --frames 1 --seed 12347 \
   --slanted-planes 3 --min-max-disparity 40 --max-max-disparity 160 --texture-dir "$TEX"
 
-"$BIN/igev_train" stereo --data "$WORK/$train_set" --val-data "$WORK/stereo_val" --out "$WORK/run_stage$STAGE" \
+"$BIN/igev_train" stereo --data "$WORK/$train_set" --val-data "$WORK/stereo_val" --out "$WORK/$RUN" \
   --resume auto --batch 2 --crop 160x320 --iters 6 --val-iters 16 --steps "$STEPS" \
   --checkpoint-every 50 --keep-checkpoints 3 --val-every 250 --val-samples 8 --threads "$THREADS" \
   --seed "$SEED" --log-every 10 "${start[@]}" "$@"
