@@ -29,7 +29,13 @@
 # held-out sets; the 3-way average of stage 6, the 5e-5 run and stage 8 was 3% better (not shipped).
 # STEPS=1000 and the average with stage 6 was 5.1% better (mean EPE over both held-out sets): shipped.
 # Stage 9 (stage 8 again, from that average; it ran in session 17 as run_stage8, before RUN existed)
-# averaged with its start was 6.6% better again: shipped. Each stage trains in its own WORK/run_stageN,
+# averaged with its start was 6.6% better again: shipped. Stage 10 (session 18: the same, from the shipped
+# file, RUN=run_stage10 SEED=2043) averaged with its start was 2.9% better: under the 5% bar, not shipped,
+# though better on every real set; the next stage starts from that average:
+#   igev_train export --in W/run_stage10/checkpoints/step_0001000.ckpt --out W/s10.ckpt --fp16
+#   igev_train average --in data/models/igev_stereo.ckpt W/s10.ckpt --out W/s10avg.ckpt --fp16
+#   STAGE=8 RUN=run_stage11 INIT=W/s10avg.ckpt SEED=2045 STEPS=1000 scripts/train_stereo_model.sh W
+# Each stage trains in its own WORK/run_stageN,
 # so one WORK serves all stages and later stages reuse the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stages 3 to 6 likewise, each on those and 100 more
