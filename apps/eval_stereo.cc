@@ -34,7 +34,8 @@ class IgevStereoMethod : public igev::eval::StereoMethod {
   std::string description() const override {
     const auto& o = matcher_.options();
     return "IGEV-Stereo weights=" + o.weights + " iterations=" + std::to_string(o.iterations) +
-           " max_disp=" + std::to_string(o.max_disp) + " device=" + o.device;
+           " max_disp=" + std::to_string(o.max_disp) + " device=" + o.device +
+           (o.input_scale != 1.0 ? " on the pair resized by " + cv::format("%.2f", o.input_scale) : std::string());
   }
   cv::Mat Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const igev::eval::StereoSampleInfo&) override {
     return matcher_.Match(left_rgb, right_rgb);
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
 #endif
   std::string weights;
   int iters = 32, threads = 0;
+  double igev_scale = 1.0;
   std::string device = "cpu";
 
   CLI::App app{"Stereo benchmark evaluation (EPE, bad-1/2/3/4, D1) of IGEV-Stereo and OpenCV SGBM"};
@@ -73,6 +75,9 @@ int main(int argc, char** argv) {
   app.add_option("--iters", iters, "IGEV GRU iterations (evaluate_stereo.py: 32; KITTI submission: 16)")
       ->check(CLI::Range(1, 1000));
   app.add_option("--device", device, "IGEV device: cpu | cuda | cuda:N");
+  app.add_option("--scale", igev_scale,
+                 "IGEV on the pair resized by this factor, disparity resized back (1 = the authors' path)")
+      ->check(CLI::Range(0.0, 4.0));
   app.add_option("--threads", threads, "IGEV CPU threads (0: all cores)");
   app.add_option("--max-pairs", options.max_pairs, "Evaluate only the first N pairs (0: all)");
   app.add_option("--pairs", options.only_pairs, "Evaluate only these pairs (names as in the tables)")->delimiter(',');
@@ -99,6 +104,8 @@ int main(int argc, char** argv) {
   app.add_option("--sgbm-disp12", sgbm.disp12_max_diff, "SGBM disp12MaxDiff (px; < 0: off)");
   app.add_option("--sgbm-prefilter-cap", sgbm.pre_filter_cap, "SGBM preFilterCap");
   app.add_flag("--sgbm-gray", gray, "Match grey images (cn = 1) instead of RGB");
+  app.add_option("--sgbm-scale", sgbm.input_scale, "SGBM on the pair resized by this factor (1 = the input size)")
+      ->check(CLI::Range(0.0, 4.0));
   app.add_flag("--sgbm-no-fill", no_fill, "Leave SGBM's invalid pixels unfilled (they count as wrong)");
   CLI11_PARSE(app, argc, argv);
   options.write_maps = !no_maps;
@@ -121,6 +128,7 @@ int main(int argc, char** argv) {
       igev_options.iterations = iters;
       igev_options.device = device;
       igev_options.num_threads = threads;
+      igev_options.input_scale = igev_scale;
       owned.push_back(std::make_unique<IgevStereoMethod>(igev_options));
 #else
       throw Error("this build has no IGEV-Stereo matcher (target igev_stereo_matcher); use --method sgbm");

@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
                  "Stop the GRU iterations once the mean |update| falls below this many pixels (after 4 iterations; "
                  "0 = always --iters)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--scale", options.matcher.input_scale,
+                 "Run the network on the pair resized by this factor and resize the disparity back (e.g. 0.5 for "
+                 "large images on a CPU; 1 = the authors' path, no resampling)")
+      ->check(CLI::Range(0.0, 4.0));
   app.add_option("--calib", options.calib,
                  "Middlebury calib.txt for depth and point clouds, or 'auto' (calib.txt beside each left image)");
   app.add_option("--focal", options.focal, "Focal length in pixels (with --baseline, instead of --calib)");

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "io/base/check.h"
+#include "io/stereo_resample.h"
 
 namespace igev::eval {
 namespace {
@@ -89,6 +90,7 @@ void SgbmOptions::Check() const {
   THROW_CHECK(uniqueness_ratio >= 0 && uniqueness_ratio <= 100) << "uniqueness_ratio must be in 0..100";
   THROW_CHECK(speckle_window_size >= 0 && speckle_range >= 0) << "speckle settings must be >= 0";
   THROW_CHECK(pre_filter_cap >= 1 && pre_filter_cap <= 63) << "pre_filter_cap must be in 1..63";
+  THROW_CHECK(input_scale > 0 && input_scale <= 4) << "input_scale must be in (0, 4], got " << input_scale;
 }
 
 int SgbmNumDisparities(double max_disparity, const SgbmOptions& options) {
@@ -137,9 +139,16 @@ cv::Mat SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right, double max
     cv::cvtColor(left, l, cv::COLOR_RGB2GRAY);
     cv::cvtColor(right, r, cv::COLOR_RGB2GRAY);
   }
+  const double scale = options_.input_scale;
+  if (scale != 1.0) {
+    cv::Mat scaled_left, scaled_right;
+    io::ResizeStereoPair(l, r, scale, &scaled_left, &scaled_right);
+    l = scaled_left;
+    r = scaled_right;
+  }
   const int cn = l.channels();
   const int bs = options_.block_size;
-  const int num_disp = SgbmNumDisparities(max_disparity, options_);
+  const int num_disp = SgbmNumDisparities(max_disparity * scale, options_);
   cv::Ptr<cv::StereoSGBM> sgbm = cv::StereoSGBM::create(
       /*minDisparity=*/0, num_disp, bs, options_.p1_factor * cn * bs * bs, options_.p2_factor * cn * bs * bs,
       options_.disp12_max_diff, options_.pre_filter_cap, options_.uniqueness_ratio, options_.speckle_window_size,
@@ -162,7 +171,7 @@ cv::Mat SgbmMatcher::Match(const cv::Mat& left, const cv::Mat& right, double max
   }
   last_valid_fraction_ = static_cast<double>(valid) / std::max<int64_t>(1, raw.total());
   if (options_.fill_invalid) FillInvalidBackground(&disp);
-  return disp;
+  return scale != 1.0 ? io::ResizeDisparity(disp, left.size()) : disp;
 }
 
 }  // namespace igev::eval

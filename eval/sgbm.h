@@ -65,6 +65,9 @@ struct SgbmOptions {
   bool use_color = true;
   // Fill OpenCV's invalid pixels with FillInvalidBackground (dense output, as benchmarks require).
   bool fill_invalid = true;
+  // Match the pair resized by this factor (bilinear, max disparity scaled alike; holes filled at
+  // that size) and resize the disparity back (io/stereo_resample.h). 1: the input size. (0, 4].
+  double input_scale = 1.0;
 
   void Check() const;
 };

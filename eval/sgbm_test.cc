@@ -86,6 +86,17 @@ TEST(Sgbm, RecoversAConstantShift) {
   gt.colRange(0, 40).setTo(kNaN);  // the left border SGBM cannot match (x < numDisparities)
   const StereoMetricValues v = ToValues(ComputeStereoErrors(d, gt, cv::Mat()));
   EXPECT_LT(v.bad[0], 2.0) << "EPE " << v.epe;
+
+  // At input_scale 2 the shift is 14 px at the matching size: the disparity must come back as 7 at the
+  // input size (resized and divided by 2), with numDisparities scaled alike.
+  SgbmOptions doubled;
+  doubled.input_scale = 2;
+  const cv::Mat d2 = SgbmMatcher(doubled).Match(l, r, 31);
+  ASSERT_EQ(d2.size(), l.size());
+  const StereoMetricValues v2 = ToValues(ComputeStereoErrors(d2, gt, cv::Mat()));
+  EXPECT_LT(v2.bad[0], 2.0) << "EPE " << v2.epe;
+  doubled.input_scale = 0;
+  EXPECT_THROW(SgbmMatcher{doubled}, Error);
 }
 
 TEST(Sgbm, BadInputThrows) {

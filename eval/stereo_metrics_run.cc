@@ -144,7 +144,8 @@ std::string SgbmStereoMethod::description() const {
       << (o.num_disparities > 0 ? std::to_string(o.num_disparities)
                                 : max_disparity_override_ > 0 ? "ceil16(" + Fixed(max_disparity_override_, 0) + "+1)"
                                                               : std::string("ceil16(dataset max disparity + 1)"))
-      << (o.fill_invalid ? ", holes filled by KITTI background interpolation" : ", holes left invalid");
+      << (o.fill_invalid ? ", holes filled by KITTI background interpolation" : ", holes left invalid")
+      << (o.input_scale != 1.0 ? ", on the pair resized by " + Fixed(o.input_scale, 2) : std::string());
   return out.str();
 }
 

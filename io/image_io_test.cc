@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "io/base/check.h"
+#include "io/stereo_resample.h"
 #include "io/base/file_util.h"
 #include "tests/testing.h"
 
@@ -217,6 +218,27 @@ TEST(ColorizeMap, AutomaticRange) {
   // All invalid: black image, no crash.
   EXPECT_EQ(cv::countNonZero(ColorizeMap(cv::Mat(3, 3, CV_32FC1, cv::Scalar(0))).reshape(1)), 0);
   EXPECT_THROW(ColorizeMap(cv::Mat(2, 2, CV_32FC3)), Error);
+}
+
+TEST(StereoResample, SizesRoundAndDisparitiesScaleWithTheWidthRatio) {
+  EXPECT_EQ(ScaledImageSize(cv::Size(640, 480), 0.5), cv::Size(320, 240));
+  EXPECT_EQ(ScaledImageSize(cv::Size(7, 5), 0.5), cv::Size(4, 3));  // 3.5 and 2.5 round away from 0
+  EXPECT_EQ(ScaledImageSize(cv::Size(3, 3), 0.1), cv::Size(1, 1));
+  EXPECT_THROW(ScaledImageSize(cv::Size(3, 3), 0), Error);
+  // A constant disparity of 5 at 4 columns, back at 7 columns: 5 * 7 / 4 everywhere.
+  const cv::Mat back = ResizeDisparity(cv::Mat(3, 4, CV_32FC1, cv::Scalar(5.0f)), cv::Size(7, 5));
+  ASSERT_EQ(back.size(), cv::Size(7, 5));
+  ASSERT_EQ(back.type(), CV_32FC1);
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(back, &lo, &hi);
+  EXPECT_NEAR(lo, 8.75, 1e-5);
+  EXPECT_NEAR(hi, 8.75, 1e-5);
+  EXPECT_THROW(ResizeDisparity(cv::Mat(3, 4, CV_8UC1), cv::Size(7, 5)), Error);
+  cv::Mat a(6, 8, CV_8UC3, cv::Scalar::all(9)), b(6, 9, CV_8UC3), sa, sb;
+  EXPECT_THROW(ResizeStereoPair(a, b, 2, &sa, &sb), Error);
+  ResizeStereoPair(a, a, 1.5, &sa, &sb);
+  EXPECT_EQ(sa.size(), cv::Size(12, 9));
+  EXPECT_EQ(sb.size(), cv::Size(12, 9));
 }
 
 }  // namespace

@@ -7,6 +7,7 @@ igev_add_library(NAME igev_io
     mvsnet_io.h mvsnet_io.cc
     depth_io.h depth_io.cc
     image_io.h image_io.cc
+    stereo_resample.h stereo_resample.cc
     middlebury_calib.h middlebury_calib.cc
     point_cloud.h point_cloud.cc ply_format.h ply_format.cc
   PUBLIC_LINK_LIBS igev_base Eigen3::Eigen ${OpenCV_LIBS})

@@ -12,6 +12,7 @@
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
 #include "io/base/progress.h"
+#include "io/stereo_resample.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/cpu_allocator.h"
 #include "stereo/core/state_dict.h"
@@ -25,6 +26,8 @@ void StereoMatcherOptions::Check() const {
   THROW_CHECK(max_disp >= 32 && max_disp % 32 == 0) << "StereoMatcherOptions.max_disp must be a positive multiple of 32, got "
                                                      << max_disp;
   THROW_CHECK_GE(adaptive_threshold, 0.0) << "StereoMatcherOptions.adaptive_threshold";
+  THROW_CHECK(input_scale > 0 && input_scale <= 4) << "StereoMatcherOptions.input_scale must be in (0, 4], got "
+                                                   << input_scale;
 }
 
 namespace {
@@ -166,13 +169,17 @@ cv::Mat StereoMatcher::Match(const cv::Mat& left_rgb, const cv::Mat& right_rgb) 
       << "left and right images differ: " << left_rgb.cols << "x" << left_rgb.rows << " vs " << right_rgb.cols << "x"
       << right_rgb.rows;
   Timer timer;
+  const double scale = impl_->options.input_scale;
+  cv::Mat net_left = left_rgb, net_right = right_rgb;
+  if (scale != 1.0) io::ResizeStereoPair(left_rgb, right_rgb, scale, &net_left, &net_right);
   torch::InferenceMode inference;
-  const torch::Tensor left = ToTensor(left_rgb).to(impl_->device);
-  const torch::Tensor right = ToTensor(right_rgb).to(impl_->device);
+  const torch::Tensor left = ToTensor(net_left).to(impl_->device);
+  const torch::Tensor right = ToTensor(net_right).to(impl_->device);
   const torch::Tensor disparity =
       impl_->net->forward(left, right, /*test_mode=*/true).disparity.to(torch::kCPU, torch::kFloat32).contiguous();
-  cv::Mat out(left_rgb.rows, left_rgb.cols, CV_32FC1);
+  cv::Mat out(net_left.rows, net_left.cols, CV_32FC1);
   std::memcpy(out.data, disparity.data_ptr<float>(), sizeof(float) * out.total());
+  if (scale != 1.0) out = io::ResizeDisparity(out, left_rgb.size());
   impl_->last_seconds = timer.ElapsedSeconds();
   return out;
 }

@@ -37,6 +37,11 @@ struct StereoMatcherOptions {
   // > 0: stop the GRU iterations once the mean |update| falls below this many pixels (after 4;
   // IGEVStereoOptions.adaptive_threshold). 0: always `iterations`.
   double adaptive_threshold = 0;
+  // Resize both images by this factor before the network (bilinear), and the disparity back to the
+  // input size (bilinear), multiplied by input width / network width. Below 1 for large images on a
+  // CPU (time and memory fall with the square); above 1 to give the network more pixels per unit of
+  // disparity. 1: the authors' path exactly, no resampling. (0, 4].
+  double input_scale = 1.0;
 
   // Throws igev::Error naming the bad field.
   void Check() const;

@@ -229,6 +229,33 @@ TEST(StereoMatcher, MatchReproducesTheFixture) {
   EXPECT_GT(cv::norm(matcher.Match(bgr_left, bgr_right), expected_mat, cv::NORM_INF), 1e-2);
 }
 
+// input_scale resamples around the network and nothing else: the result equals the unscaled
+// matcher on the resized pair, resized back and multiplied by the width ratio (here 96/48 = 2).
+TEST(StereoMatcher, InputScaleResizesAroundTheNetwork) {
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
+  const cv::Mat wide = RandomRgb(64, 102, 7);
+  const cv::Mat left = wide(cv::Rect(6, 0, 96, 64)).clone(), right = wide(cv::Rect(0, 0, 96, 64)).clone();
+  StereoMatcherOptions options;
+  options.weights = weights;
+  options.iterations = 2;
+  StereoMatcher unscaled(options);
+  options.input_scale = 0.5;
+  StereoMatcher half(options);
+  const cv::Mat scaled = half.Match(left, right);
+  ASSERT_EQ(scaled.size(), left.size());
+  cv::Mat small_left, small_right, expected;
+  cv::resize(left, small_left, cv::Size(48, 32), 0, 0, cv::INTER_LINEAR);
+  cv::resize(right, small_right, cv::Size(48, 32), 0, 0, cv::INTER_LINEAR);
+  cv::resize(unscaled.Match(small_left, small_right), expected, left.size(), 0, 0, cv::INTER_LINEAR);
+  expected *= 2.0;
+  EXPECT_LE(cv::norm(scaled, expected, cv::NORM_INF), 1e-4);
+  EXPECT_GT(cv::norm(scaled, unscaled.Match(left, right), cv::NORM_INF), 1e-2) << "the scale must change something";
+  for (double bad : {0.0, -1.0, 4.5}) {
+    options.input_scale = bad;
+    EXPECT_THROW(StereoMatcher{options}, Error) << bad;
+  }
+}
+
 TEST(RunStereo, WritesEveryOutputAndNothingOnBadInput) {
   IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
   const std::string dir = testing::CreateTestDir("run_stereo");
