@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
   std::string weights;
   int iters = 32, threads = 0;
   double igev_scale = 1.0;
+  int igev_max_disp = 192;
   std::string device = "cpu";
 
   CLI::App app{"Stereo benchmark evaluation (EPE, bad-1/2/3/4, D1) of IGEV-Stereo and OpenCV SGBM"};
@@ -77,7 +78,10 @@ int main(int argc, char** argv) {
   app.add_option("--device", device, "IGEV device: cpu | cuda | cuda:N");
   app.add_option("--scale", igev_scale,
                  "IGEV on the pair resized by this factor, disparity resized back (1 = the authors' path)")
-      ->check(CLI::Range(0.0, 4.0));
+      ->check(CLI::Range(0.01, 4.0));
+  app.add_option("--igev-max-disp", igev_max_disp,
+                 "IGEV cost-volume range in input pixels, scaled with --scale (multiple of 32; the authors' "
+                 "--max_disp 192)");
   app.add_option("--threads", threads, "IGEV CPU threads (0: all cores)");
   app.add_option("--max-pairs", options.max_pairs, "Evaluate only the first N pairs (0: all)");
   app.add_option("--pairs", options.only_pairs, "Evaluate only these pairs (names as in the tables)")->delimiter(',');
@@ -105,7 +109,7 @@ int main(int argc, char** argv) {
   app.add_option("--sgbm-prefilter-cap", sgbm.pre_filter_cap, "SGBM preFilterCap");
   app.add_flag("--sgbm-gray", gray, "Match grey images (cn = 1) instead of RGB");
   app.add_option("--sgbm-scale", sgbm.input_scale, "SGBM on the pair resized by this factor (1 = the input size)")
-      ->check(CLI::Range(0.0, 4.0));
+      ->check(CLI::Range(0.01, 4.0));
   app.add_flag("--sgbm-no-fill", no_fill, "Leave SGBM's invalid pixels unfilled (they count as wrong)");
   CLI11_PARSE(app, argc, argv);
   options.write_maps = !no_maps;
@@ -129,6 +133,7 @@ int main(int argc, char** argv) {
       igev_options.device = device;
       igev_options.num_threads = threads;
       igev_options.input_scale = igev_scale;
+      igev_options.max_disp = igev_max_disp;
       owned.push_back(std::make_unique<IgevStereoMethod>(igev_options));
 #else
       throw Error("this build has no IGEV-Stereo matcher (target igev_stereo_matcher); use --method sgbm");

@@ -30,7 +30,8 @@ int main(int argc, char** argv) {
                  "IGEV-Stereo checkpoint: the authors' .pth or ours (default: the project's shipped model)");
   app.add_option("--iters", options.matcher.iterations, "GRU iterations (authors' demo: 32; KITTI submission: 16)")
       ->check(CLI::Range(1, 1000));
-  app.add_option("--max-disp", options.matcher.max_disp, "Maximum disparity of the cost volume (multiple of 32)");
+  app.add_option("--max-disp", options.matcher.max_disp,
+                 "Maximum disparity of the cost volume in input pixels, scaled with --scale (multiple of 32)");
   app.add_option("--device", options.matcher.device, "cpu | cuda | cuda:N");
   app.add_option("--threads", options.matcher.num_threads, "CPU threads (0: all cores)");
   app.add_flag("--bf16", options.matcher.bf16,
@@ -41,9 +42,10 @@ int main(int argc, char** argv) {
                  "0 = always --iters)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--scale", options.matcher.input_scale,
-                 "Run the network on the pair resized by this factor and resize the disparity back (e.g. 0.5 for "
-                 "large images on a CPU; 1 = the authors' path, no resampling)")
-      ->check(CLI::Range(0.0, 4.0));
+                 "Run the network on the pair resized by this factor and resize the disparity back (0.5 for large "
+                 "images on a CPU; 2 for the shipped model: more accurate on every real set measured, about 5x the "
+                 "time; 1 = the authors' path, no resampling)")
+      ->check(CLI::Range(0.01, 4.0));
   app.add_option("--calib", options.calib,
                  "Middlebury calib.txt for depth and point clouds, or 'auto' (calib.txt beside each left image)");
   app.add_option("--focal", options.focal, "Focal length in pixels (with --baseline, instead of --calib)");
@@ -71,9 +73,12 @@ int main(int argc, char** argv) {
                     apps::DefaultModelDir() + "); pass --weights <checkpoint>");
       }
       LOG_INFO << "Using the default model " << options.matcher.weights;
-      LOG_WARNING << "the default IGEV-Stereo model is trained briefly on CPU on synthetic data and is less accurate "
-                     "than OpenCV SGBM on most real pairs (figures in data/README.md); pass --weights with the authors' "
-                     "sceneflow.pth for the paper's accuracy";
+      if (options.matcher.input_scale == 1.0) {
+        LOG_WARNING << "the default IGEV-Stereo model is trained briefly on CPU on synthetic data; at the input size "
+                       "it is less accurate than OpenCV SGBM on the Middlebury pairs, with --scale 2 (about 5x the "
+                       "time) more accurate on every real set measured (data/README.md); the authors' sceneflow.pth "
+                       "loads with --weights";
+      }
     }
     const auto results = stereo::RunStereo(options);
     LOG_INFO << results.size() << " pair(s) done in " << FormatDuration(timer.ElapsedSeconds()) << ", outputs in "

@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
@@ -84,6 +86,12 @@ torch::Tensor ToTensor(const cv::Mat& rgb) {
       .contiguous();
 }
 
+// The volume range at the network's input size: max_disp scaled with the image, up to a multiple of 32.
+int NetworkMaxDisparity(const StereoMatcherOptions& options) {
+  if (options.input_scale == 1.0) return options.max_disp;
+  return std::max(32, static_cast<int>(std::ceil(options.max_disp * options.input_scale / 32.0 - 1e-9)) * 32);
+}
+
 }  // namespace
 
 StereoPairImages ReadStereoPair(const std::string& left_path, const std::string& right_path) {
@@ -129,7 +137,7 @@ StereoMatcher::StereoMatcher(const StereoMatcherOptions& options) : impl_(std::m
   net_options.iterations = options.iterations;
   net_options.bf16 = options.bf16;
   net_options.adaptive_threshold = options.adaptive_threshold;
-  net_options.max_disp = options.max_disp;
+  net_options.max_disp = NetworkMaxDisparity(options);
   impl_->net = IGEVStereo(net_options);
   try {
     core::LoadStateDictStrict(*impl_->net, core::LoadCheckpoint(weights, "module."), weights);
@@ -152,8 +160,12 @@ StereoMatcher::StereoMatcher(const StereoMatcherOptions& options) : impl_(std::m
   }
   impl_->net->to(impl_->device);
   impl_->net->eval();
+  std::ostringstream scale_note;
+  if (options.input_scale != 1.0) {
+    scale_note << ", input resized by " << options.input_scale << " (volume up to " << net_options.max_disp << " px)";
+  }
   LOG_INFO << "IGEV-Stereo: " << weights << ", " << options.iterations << " iterations, device " << options.device << ", "
-           << at::get_num_threads() << " threads";
+           << at::get_num_threads() << " threads" << scale_note.str();
 }
 
 StereoMatcher::~StereoMatcher() = default;

@@ -22,7 +22,9 @@ struct StereoMatcherOptions {
   std::string weights;
   // GRU iterations in test mode (demo_imgs.py --valid_iters 32; save_disp.py uses 16 for KITTI).
   int iterations = 32;
-  // Maximum disparity of the gwc volume at full resolution (--max_disp 192; multiple of 32).
+  // Maximum disparity of the gwc volume, in pixels of the input (--max_disp 192; multiple of 32). The
+  // network's volume spans max_disp · input_scale rounded up to a multiple of 32, so that it covers
+  // the same disparities at any scale.
   int max_disp = 192;
   // "cpu", "cuda" or "cuda:N" (CUDA only when LibTorch has it).
   std::string device = "cpu";
@@ -40,7 +42,8 @@ struct StereoMatcherOptions {
   // Resize both images by this factor before the network (bilinear), and the disparity back to the
   // input size (bilinear), multiplied by input width / network width. Below 1 for large images on a
   // CPU (time and memory fall with the square); above 1 to give the network more pixels per unit of
-  // disparity. 1: the authors' path exactly, no resampling. (0, 4].
+  // disparity (the shipped model, trained on small crops, is more accurate at 2 on every real set
+  // measured; data/README.md). 1: the authors' path exactly, no resampling. (0, 4].
   double input_scale = 1.0;
 
   // Throws igev::Error naming the bad field.

@@ -229,8 +229,9 @@ TEST(StereoMatcher, MatchReproducesTheFixture) {
   EXPECT_GT(cv::norm(matcher.Match(bgr_left, bgr_right), expected_mat, cv::NORM_INF), 1e-2);
 }
 
-// input_scale resamples around the network and nothing else: the result equals the unscaled
-// matcher on the resized pair, resized back and multiplied by the width ratio (here 96/48 = 2).
+// input_scale resamples around the network and scales the volume range with the image, nothing
+// else: the result equals an unscaled matcher with half the range (192 -> 96) on the resized pair,
+// resized back and multiplied by the width ratio (here 96/48 = 2).
 TEST(StereoMatcher, InputScaleResizesAroundTheNetwork) {
   IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
   const cv::Mat wide = RandomRgb(64, 102, 7);
@@ -239,6 +240,9 @@ TEST(StereoMatcher, InputScaleResizesAroundTheNetwork) {
   options.weights = weights;
   options.iterations = 2;
   StereoMatcher unscaled(options);
+  options.max_disp = 96;
+  StereoMatcher unscaled_half_range(options);
+  options.max_disp = 192;
   options.input_scale = 0.5;
   StereoMatcher half(options);
   const cv::Mat scaled = half.Match(left, right);
@@ -246,7 +250,7 @@ TEST(StereoMatcher, InputScaleResizesAroundTheNetwork) {
   cv::Mat small_left, small_right, expected;
   cv::resize(left, small_left, cv::Size(48, 32), 0, 0, cv::INTER_LINEAR);
   cv::resize(right, small_right, cv::Size(48, 32), 0, 0, cv::INTER_LINEAR);
-  cv::resize(unscaled.Match(small_left, small_right), expected, left.size(), 0, 0, cv::INTER_LINEAR);
+  cv::resize(unscaled_half_range.Match(small_left, small_right), expected, left.size(), 0, 0, cv::INTER_LINEAR);
   expected *= 2.0;
   EXPECT_LE(cv::norm(scaled, expected, cv::NORM_INF), 1e-4);
   EXPECT_GT(cv::norm(scaled, unscaled.Match(left, right), cv::NORM_INF), 1e-2) << "the scale must change something";
