@@ -12,8 +12,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "io/base/check.h"
-#include "io/stereo_resample.h"
 #include "io/base/file_util.h"
+#include "io/stereo_resample.h"
 #include "tests/testing.h"
 
 namespace igev::io {

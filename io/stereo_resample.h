@@ -10,7 +10,8 @@ namespace igev::io {
 // The size of an image resized by `scale` (> 0): each side rounded, at least 1.
 cv::Size ScaledImageSize(cv::Size size, double scale);
 
-// A pair resized to ScaledImageSize (bilinear). Throws igev::Error for a scale <= 0 or a pair of two sizes.
+// A pair resized to ScaledImageSize (bilinear). Throws igev::Error for a scale <= 0 or images of
+// different sizes.
 void ResizeStereoPair(const cv::Mat& left, const cv::Mat& right, double scale, cv::Mat* scaled_left,
                       cv::Mat* scaled_right);
 

@@ -19,24 +19,15 @@
 #   STAGE=8 RUN=run_stage9 INIT=W/s68.ckpt SEED=2041 STEPS=1000 scripts/train_stereo_model.sh W
 #   igev_train export --in W/run_stage9/checkpoints/step_0001000.ckpt --out W/s9.ckpt --fp16
 #   igev_train average --in W/s68.ckpt W/s9.ckpt --out data/models/igev_stereo.ckpt --fp16
-# (stages 2 to 6 started from the float16 export of the checkpoint, shipped before them). Stage 7 (its
-# own scenes) is not shipped: from the shipped file, STEPS=700 at the default peak learning rate and
-# STEPS=1000 with an extra argument --lr 5e-5 both ended worse than stage 6 (2014 Q bad-2 17.0% and
-# 16.1% against 15.9%; stereo_val EPE on 8 pairs 7.5 and 5.9 px against 4.4, from one scene of it; on
-# the wide set the second is better, 3.42 against 3.66 px), and `igev_train average` of stage 6 and the
-# second was worse than stage 6 on stereo_val, better on the wide set (model card). Stage 8 (the
-# growing set again, scenes 100-799), STEPS=500 from stage 6, was worse than stage 6 on both
-# held-out sets; the 3-way average of stage 6, the 5e-5 run and stage 8 was 3% better (not shipped).
-# STEPS=1000 and the average with stage 6 was 5.1% better (mean EPE over both held-out sets): shipped.
-# Stage 9 (stage 8 again, from that average; it ran in session 17 as run_stage8, before RUN existed)
-# averaged with its start was 6.6% better again: shipped. Stage 10 (session 18: the same, from the shipped
-# file, RUN=run_stage10 SEED=2043) averaged with its start was 2.9% better: under the 5% bar, not shipped,
-# though better on every real set; the next stage starts from that average:
+# (stages 2 to 6 started from the float16 export of the checkpoint shipped before them). Stages 7 and 10
+# were not shipped, and stage 10's average with the shipped file was 2.9% better on the held-out sets,
+# under the 5% bar; the figures of every stage are in the model card (data/README.md). The next stage
+# goes on from that average:
 #   igev_train export --in W/run_stage10/checkpoints/step_0001000.ckpt --out W/s10.ckpt --fp16
 #   igev_train average --in data/models/igev_stereo.ckpt W/s10.ckpt --out W/s10avg.ckpt --fp16
 #   STAGE=8 RUN=run_stage11 INIT=W/s10avg.ckpt SEED=2045 STEPS=1000 scripts/train_stereo_model.sh W
-# Each stage trains in its own WORK/run_stageN,
-# so one WORK serves all stages and later stages reuse the scenes.
+# Each stage trains in its own WORK/run_stageN, so one WORK serves all stages and later stages reuse
+# the scenes.
 # Stage 2 trains on 100 new scenes (100-199 of the same seed) with up to 3 slanted boards each, from
 # INIT with a fresh optimiser and one-cycle; stages 3 to 6 likewise, each on those and 100 more
 # (200-299, 300-399, 400-499, then 500-599). To go on from the shipped model, use STAGE=8 with
