@@ -9,6 +9,6 @@ igev_add_library(NAME igev_app_util SRCS app_util.h app_util.cc bench_util.h ben
 target_compile_definitions(igev_app_util PRIVATE IGEV_DEFAULT_MODEL_DIR="${PROJECT_SOURCE_DIR}/data/models")
 target_link_libraries(igev_app_common INTERFACE igev_app_util)
 
-foreach(fragment eval_dtu eval_cloud fuse mesh mvs stereo align synth train bench bench_stereo eval_stereo bench_fusion)
+foreach(fragment eval_dtu eval_cloud fuse mesh mvs stereo align synth train bench bench_stereo eval_stereo eval_mvs bench_fusion report)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${fragment}.cmake OPTIONAL)
 endforeach()

@@ -21,31 +21,7 @@
 #include "io/base/logging.h"
 
 #ifdef IGEV_HAVE_STEREO_MATCHER
-#include "stereo/stereo_matcher.h"
-
-namespace {
-
-// IGEV-Stereo through the stereo controller (the authors' demo path: RGB 0..255, replicate padding
-// to multiples of 32, `iterations` test-mode updates, unpadding).
-class IgevStereoMethod : public igev::eval::StereoMethod {
- public:
-  explicit IgevStereoMethod(const igev::stereo::StereoMatcherOptions& options) : matcher_(options) {}
-  std::string name() const override { return "igev"; }
-  std::string description() const override {
-    const auto& o = matcher_.options();
-    return "IGEV-Stereo weights=" + o.weights + " iterations=" + std::to_string(o.iterations) +
-           " max_disp=" + std::to_string(o.max_disp) + " device=" + o.device +
-           (o.input_scale != 1.0 ? " on the pair resized by " + cv::format("%.2f", o.input_scale) : std::string());
-  }
-  cv::Mat Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const igev::eval::StereoSampleInfo&) override {
-    return matcher_.Match(left_rgb, right_rgb);
-  }
-
- private:
-  igev::stereo::StereoMatcher matcher_;
-};
-
-}  // namespace
+#include "apps/igev_stereo_method.h"
 #endif
 
 int main(int argc, char** argv) {
@@ -60,7 +36,7 @@ int main(int argc, char** argv) {
 #endif
   std::string weights;
   int iters = 32, threads = 0;
-  double igev_scale = 1.0;
+  double igev_scale = 0;  // 0: the checkpoint's recommendation
   int igev_max_disp = 192;
   std::string device = "cpu";
 
@@ -77,7 +53,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000));
   app.add_option("--device", device, "IGEV device: cpu | cuda | cuda:N");
   app.add_option("--scale", igev_scale,
-                 "IGEV on the pair resized by this factor, disparity resized back (1 = the authors' path)")
+                 "IGEV on the pair resized by this factor, disparity resized back (default: the checkpoint's "
+                 "recommendation, 2 for the shipped model; 1 = the authors' path)")
       ->check(CLI::Range(0.01, 4.0));
   app.add_option("--igev-max-disp", igev_max_disp,
                  "IGEV cost-volume range in input pixels, scaled with --scale (multiple of 32; the authors' "
@@ -132,9 +109,10 @@ int main(int argc, char** argv) {
       igev_options.iterations = iters;
       igev_options.device = device;
       igev_options.num_threads = threads;
-      igev_options.input_scale = igev_scale;
+      igev_options.input_scale =
+          igev_scale > 0 ? igev_scale : stereo::RecommendedInputScale(igev_options.weights);
       igev_options.max_disp = igev_max_disp;
-      owned.push_back(std::make_unique<IgevStereoMethod>(igev_options));
+      owned.push_back(std::make_unique<apps::IgevStereoMethod>(igev_options));
 #else
       throw Error("this build has no IGEV-Stereo matcher (target igev_stereo_matcher); use --method sgbm");
 #endif

@@ -16,6 +16,7 @@
 #include "io/base/check.h"
 #include "io/base/logging.h"
 #include "io/base/progress.h"
+#include "stereo/stereo_matcher.h"
 #include "stereo/stereo_runner.h"
 
 int main(int argc, char** argv) {
@@ -41,10 +42,11 @@ int main(int argc, char** argv) {
                  "Stop the GRU iterations once the mean |update| falls below this many pixels (after 4 iterations; "
                  "0 = always --iters)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--scale", options.matcher.input_scale,
-                 "Run the network on the pair resized by this factor and resize the disparity back (0.5 for large "
-                 "images on a CPU; 2 for the shipped model: more accurate on every real set measured, about 5x the "
-                 "time; 1 = the authors' path, no resampling)")
+  double scale = 0;
+  app.add_option("--scale", scale,
+                 "Run the network on the pair resized by this factor and resize the disparity back (default: the "
+                 "checkpoint's recommendation, 2 for the shipped model, 1 for the authors'; 1 = the authors' path, "
+                 "no resampling; 0.5 for large images on a CPU)")
       ->check(CLI::Range(0.01, 4.0));
   app.add_option("--calib", options.calib,
                  "Middlebury calib.txt for depth and point clouds, or 'auto' (calib.txt beside each left image)");
@@ -73,12 +75,12 @@ int main(int argc, char** argv) {
                     apps::DefaultModelDir() + "); pass --weights <checkpoint>");
       }
       LOG_INFO << "Using the default model " << options.matcher.weights;
-      if (options.matcher.input_scale == 1.0) {
-        LOG_WARNING << "the default IGEV-Stereo model is trained briefly on CPU on synthetic data; at the input size "
-                       "it is less accurate than OpenCV SGBM on the Middlebury pairs, with --scale 2 (about 5x the "
-                       "time) more accurate on every real set measured (data/README.md); the authors' sceneflow.pth "
-                       "loads with --weights";
-      }
+    }
+    // Without --scale, the checkpoint's recommended input scale (the shipped model's: 2).
+    options.matcher.input_scale = scale > 0 ? scale : stereo::RecommendedInputScale(options.matcher.weights);
+    if (scale <= 0 && options.matcher.input_scale != 1.0) {
+      LOG_INFO << "Input scale " << options.matcher.input_scale << ", as the checkpoint recommends (--scale 1: the "
+               << "input size, faster)";
     }
     const auto results = stereo::RunStereo(options);
     LOG_INFO << results.size() << " pair(s) done in " << FormatDuration(timer.ElapsedSeconds()) << ", outputs in "

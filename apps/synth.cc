@@ -4,6 +4,7 @@
 //   igev_synth --kind mvs --out synth_mvs --num-scenes 50      # DTU training layout (Rectified/, Cameras_1/, ...)
 //   igev_synth --kind mvs-test --out synth_mvs_test --num-scenes 5   # DTU test layout (scanN/images, cams, pair.txt)
 //   igev_synth --kind stereo --out synth_stereo --num-scenes 100     # Scene Flow layout
+//   igev_synth --kind multibaseline --out synth_rows --num-scenes 4  # rectified rows for igev_eval_mvs
 //   ... --texture-dir /usr/share/backgrounds                   # mix photographs into the texture bank
 // A finished scene is skipped on a rerun (so an interrupted run resumes) unless --overwrite is given.
 #include <CLI/CLI.hpp>
@@ -27,8 +28,10 @@ int main(int argc, char** argv) {
   bool plain_depth = false, no_effects = false, overwrite = false, no_shadows = false;
 
   CLI::App app{"Render synthetic MVS / stereo data sets and the demo scene with exact ground truth"};
-  app.add_option("--kind", kind, "demo | mvs (DTU training layout) | mvs-test (DTU test layout) | stereo (Scene Flow)")
-      ->check(CLI::IsMember({"demo", "mvs", "mvs-test", "stereo"}));
+  app.add_option("--kind", kind,
+                 "demo | mvs (DTU training layout) | mvs-test (DTU test layout) | stereo (Scene Flow) | "
+                 "multibaseline (rectified rows of views with the middle view's disparity, for igev_eval_mvs)")
+      ->check(CLI::IsMember({"demo", "mvs", "mvs-test", "stereo", "multibaseline"}));
   app.add_option("--out", output_dir, "output folder")->required();
   app.add_option("--num-scenes", num_scenes, "scans (mvs) or scenes (stereo) to render")->check(CLI::PositiveNumber);
   app.add_option("--first-scene", first_scene, "index of the first scene (grow a set: each scene depends only on "
@@ -48,6 +51,16 @@ int main(int argc, char** argv) {
                  "mvs: at least this many backdrop walls (0-4, default 0) around each scan's floor, "
                  "so that views see a background instead of the black sky")
       ->check(CLI::Range(0, 4));
+  double linear_rigs = 0;
+  std::vector<double> step_disparity;
+  app.add_option("--linear-rigs", linear_rigs,
+                 "mvs: share of scans shot by a row of cameras (multi-baseline: small, parallel baselines) "
+                 "instead of the ring; half of them hand-held (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--step-disparity", step_disparity,
+                 "mvs: MIN MAX disparity a step of those rows at the target, log-uniform (default 1.5 24); "
+                 "multibaseline: MIN MAX largest disparity a step of the middle view (default 12 16)")
+      ->expected(2);
   app.add_option("--lights", lights, "mvs: lighting conditions per view (DTU: 7, files rect_*_{0..6}_r5000.png)");
   app.add_option("--intrinsics-scale", intrinsics_scale,
                  "mvs: K rows 0-1 in the cam files = K of the image x this (0.25 = the authors' DTU training cams, "
@@ -81,6 +94,29 @@ int main(int argc, char** argv) {
       GenerateDemoScene(options);
       std::cout << "Demo scene written to " << output_dir << " (images in " << output_dir
                 << "/images, ground truth beside them; see README.txt)\n";
+    } else if (kind == "multibaseline") {
+      MultiBaselineSetOptions options;
+      options.output_dir = output_dir;
+      options.num_scenes = num_scenes;
+      options.first_scene = first_scene;
+      if (views > 0) options.num_views = views;
+      if (width > 0) options.width = width;
+      if (height > 0) options.height = height;
+      options.seed = seed;
+      if (step_disparity.size() == 2) {
+        options.min_max_disparity = step_disparity[0];
+        options.max_max_disparity = step_disparity[1];
+      }
+      options.mvs.scene.min_walls = min_walls;
+      options.mvs.scene.max_walls = std::max(options.mvs.scene.max_walls, min_walls);
+      if (supersample > 0) options.mvs.render.supersample = supersample;
+      options.mvs.render.shadows = !no_shadows;
+      options.mvs.textures.texture_dir = texture_dir;
+      options.mvs.textures.photo_probability = photo_probability;
+      if (no_effects) options.mvs.effects = CameraEffectsOptions::None();
+      options.overwrite = overwrite;
+      GenerateMultiBaselineSet(options);
+      std::cout << "Multi-baseline sets written to " << output_dir << "\n";
     } else if (kind == "mvs" || kind == "mvs-test") {
       MvsSetOptions options;
       options.output_dir = output_dir;
@@ -95,6 +131,11 @@ int main(int argc, char** argv) {
       options.scene.min_walls = min_walls;
       options.scene.max_walls = std::max(options.scene.max_walls, min_walls);
       options.intrinsics_scale = intrinsics_scale;
+      options.linear_rig_probability = linear_rigs;
+      if (step_disparity.size() == 2) {
+        options.min_step_disparity = step_disparity[0];
+        options.max_step_disparity = step_disparity[1];
+      }
       if (plain_depth) {
         options.authors_depth_layout = false;
         options.depth_folder = "Depths";

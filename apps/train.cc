@@ -41,7 +41,7 @@ void AddTrainOptions(CLI::App* cmd, igev::training::TrainOptions* o, std::string
   cmd->add_option("--init-weights", o->init_weights, "start from these weights with a fresh optimiser");
   cmd->add_option("--warm-start", o->warm_start,
                   "copy the tensors of this checkpoint whose names and shapes match (e.g. the shipped MVS "
-                  "model into a stereo net), fresh optimiser; not with --init-weights");
+                  "model into a stereo net), fresh optimiser; with --init-weights, over those weights");
   cmd->add_option("--warm-start-prefixes", o->warm_start_prefixes,
                   "only names starting with these (e.g. feature. stem_2. stem_4.); default all matching");
   cmd->add_option("--steps", o->steps, "optimiser steps in total")->check(CLI::PositiveNumber);
@@ -85,6 +85,10 @@ int main(int argc, char** argv) {
   mvs->add_option("--list", mvs_options.list_file, "scan list file (default: scans.txt or all scans)");
   mvs->add_option("--lights", mvs_options.lights, "light indices to use (default: all present)");
   mvs->add_flag("!--no-robust", mvs_options.robust, "no random source views / depth scale");
+  mvs->add_option("--range-widening", mvs_options.max_range_widening,
+                  "widen each sample's depth range in inverse depth by up to this share of its span on each "
+                  "side (default 0: the cam file's range, as the authors)")
+      ->check(CLI::NonNegativeNumber);
   mvs->add_flag("!--no-jitter", mvs_options.color_jitter, "no colour jitter");
 
   CLI::App* stereo = app.add_subcommand("stereo", "train IGEV-Stereo (Scene Flow / KITTI / Middlebury layouts)");
@@ -100,6 +104,10 @@ int main(int argc, char** argv) {
   exp->add_option("--in", export_in, "checkpoint")->required();
   exp->add_option("--out", export_out, "output checkpoint")->required();
   exp->add_flag("--fp16", fp16, "store floating tensors as float16");
+  double export_input_scale = 0;
+  exp->add_option("--input-scale", export_input_scale,
+                  "store the input scale the model is best run at (igev_stereo applies it without --scale)")
+      ->check(CLI::Range(0.01, 4.0));
   std::vector<std::string> average_in;
   std::vector<double> average_weights;
   std::string average_out;
@@ -112,7 +120,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   return igev::apps::RunReportingErrors("igev_train", [&] {
     if (*exp) {
-      ExportCheckpoint(export_in, export_out, fp16);
+      igev::ckpt::InferenceDefaults defaults;
+      if (export_input_scale > 0) defaults.emplace_back("input_scale", export_input_scale);
+      ExportCheckpoint(export_in, export_out, fp16, defaults);
       return EXIT_SUCCESS;
     }
     if (*avg) {

@@ -5,7 +5,8 @@ target_sources(igev_eval PRIVATE
   stereo_metrics.h stereo_metrics.cc
   stereo_datasets.h stereo_datasets.cc
   sgbm.h sgbm.cc
-  stereo_metrics_run.h stereo_metrics_run.cc)
+  stereo_metrics_run.h stereo_metrics_run.cc
+  multiview_eval.h multiview_eval.cc)
 
 igev_add_test(NAME eval_stereo_metrics_test CTEST_NAME eval/stereo_metrics_test
   SRCS stereo_metrics_test.cc LINK_LIBS igev_eval)
@@ -15,3 +16,5 @@ igev_add_test(NAME eval_sgbm_test CTEST_NAME eval/sgbm_test
   SRCS sgbm_test.cc LINK_LIBS igev_eval LABELS data)
 igev_add_test(NAME eval_stereo_metrics_run_test CTEST_NAME eval/stereo_metrics_run_test
   SRCS stereo_metrics_run_test.cc LINK_LIBS igev_eval nlohmann_json::nlohmann_json LABELS data)
+igev_add_test(NAME eval_multiview_eval_test CTEST_NAME eval/multiview_eval_test
+  SRCS multiview_eval_test.cc LINK_LIBS igev_eval LABELS data)

@@ -9,6 +9,7 @@ igev_add_library(NAME igev_io
     image_io.h image_io.cc
     stereo_resample.h stereo_resample.cc
     middlebury_calib.h middlebury_calib.cc
+    multibaseline.h multibaseline.cc
     point_cloud.h point_cloud.cc ply_format.h ply_format.cc
   PUBLIC_LINK_LIBS igev_base Eigen3::Eigen ${OpenCV_LIBS})
 target_include_directories(igev_io PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -25,4 +26,6 @@ igev_add_test(NAME io_image_io_test CTEST_NAME io/image_io_test SRCS image_io_te
 igev_add_test(NAME io_point_cloud_test CTEST_NAME io/point_cloud_test SRCS point_cloud_test.cc
   LINK_LIBS igev_io Open3D::Open3D LABELS data)
 igev_add_test(NAME io_middlebury_calib_test CTEST_NAME io/middlebury_calib_test SRCS middlebury_calib_test.cc
+  LINK_LIBS igev_io LABELS data)
+igev_add_test(NAME io_multibaseline_test CTEST_NAME io/multibaseline_test SRCS multibaseline_test.cc
   LINK_LIBS igev_io LABELS data)

@@ -16,7 +16,7 @@ if(TARGET igev_state_dict)
     LABELS data)
   igev_add_test(NAME igev_stereo_shipped_model_test CTEST_NAME stereo/shipped_model_test
     SRCS shipped_model_test.cc
-    LINK_LIBS igev_stereo_net igev_state_dict)
+    LINK_LIBS igev_stereo_net igev_state_dict igev_checkpoint)
 endif()
 
 # igev_stereo_matcher: the stereo controller (a rectified pair in, a disparity map out), the
@@ -29,7 +29,7 @@ if(NOT IGEV_NETWORK_ONLY AND TARGET igev_io AND TARGET igev_state_dict)
       stereo_calib.h stereo_calib.cc
       stereo_runner.h stereo_runner.cc
     PUBLIC_LINK_LIBS igev_io igev_base
-    PRIVATE_LINK_LIBS igev_stereo_net igev_state_dict)
+    PRIVATE_LINK_LIBS igev_stereo_net igev_state_dict igev_checkpoint)
   igev_add_test(NAME igev_stereo_matcher_test CTEST_NAME stereo/stereo_matcher_test
     SRCS stereo_matcher_test.cc
     LINK_LIBS igev_stereo_matcher igev_stereo_net igev_state_dict

@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include "io/base/file_util.h"
+#include "io/checkpoint/torch_archive.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
 #include "stereo/igev_stereo.h"
@@ -21,6 +22,10 @@ TEST(ShippedStereoModel, LoadsStrictlyAndFindsAShift) {
   int64_t half = 0;
   for (const auto& [name, t] : tensors) half += t.scalar_type() == torch::kFloat16;
   EXPECT_GT(half, 300) << "the shipped file is stored as float16 (model card)";
+  // It recommends running at twice the input size, which igev_stereo applies without --scale.
+  const ckpt::InferenceDefaults defaults = ckpt::ReadInferenceDefaults(path);
+  ASSERT_EQ(defaults.size(), 1u);
+  EXPECT_EQ(defaults[0], (std::pair<std::string, double>("input_scale", 2.0)));
   IGEVStereoOptions options;
   options.iterations = 8;
   IGEVStereo net(options);

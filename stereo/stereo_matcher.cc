@@ -14,6 +14,7 @@
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
 #include "io/base/progress.h"
+#include "io/checkpoint/torch_archive.h"
 #include "io/stereo_resample.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/cpu_allocator.h"
@@ -93,6 +94,16 @@ int NetworkMaxDisparity(const StereoMatcherOptions& options) {
 }
 
 }  // namespace
+
+double RecommendedInputScale(const std::string& weights) {
+  if (!FileExists(weights)) THROW_DATA_ERROR(weights) << "weights file does not exist";
+  for (const auto& [key, value] : ckpt::ReadInferenceDefaults(weights)) {
+    if (key != "input_scale") continue;
+    if (!(value > 0 && value <= 4)) THROW_DATA_ERROR(weights) << "recommended input_scale " << value << " is not in (0, 4]";
+    return value;
+  }
+  return 1.0;
+}
 
 StereoPairImages ReadStereoPair(const std::string& left_path, const std::string& right_path) {
   DecodedImage left = ReadRgbChecked(left_path);
@@ -183,7 +194,14 @@ cv::Mat StereoMatcher::Match(const cv::Mat& left_rgb, const cv::Mat& right_rgb) 
   Timer timer;
   const double scale = impl_->options.input_scale;
   cv::Mat net_left = left_rgb, net_right = right_rgb;
-  if (scale != 1.0) io::ResizeStereoPair(left_rgb, right_rgb, scale, &net_left, &net_right);
+  if (scale != 1.0) {
+    // Float before resizing (the authors' order for every resize ahead of a network): OpenCV's 8-bit
+    // bilinear path rounds through fixed point.
+    cv::Mat float_left, float_right;
+    left_rgb.convertTo(float_left, CV_32FC3);
+    right_rgb.convertTo(float_right, CV_32FC3);
+    io::ResizeStereoPair(float_left, float_right, scale, &net_left, &net_right);
+  }
   torch::InferenceMode inference;
   const torch::Tensor left = ToTensor(net_left).to(impl_->device);
   const torch::Tensor right = ToTensor(net_right).to(impl_->device);

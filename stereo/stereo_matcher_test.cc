@@ -247,9 +247,12 @@ TEST(StereoMatcher, InputScaleResizesAroundTheNetwork) {
   StereoMatcher half(options);
   const cv::Mat scaled = half.Match(left, right);
   ASSERT_EQ(scaled.size(), left.size());
-  cv::Mat small_left, small_right, expected;
-  cv::resize(left, small_left, cv::Size(48, 32), 0, 0, cv::INTER_LINEAR);
-  cv::resize(right, small_right, cv::Size(48, 32), 0, 0, cv::INTER_LINEAR);
+  // Resized as float (0..255), not through OpenCV's fixed-point 8-bit path: the authors' order.
+  cv::Mat float_left, float_right, small_left, small_right, expected;
+  left.convertTo(float_left, CV_32FC3);
+  right.convertTo(float_right, CV_32FC3);
+  cv::resize(float_left, small_left, cv::Size(48, 32), 0, 0, cv::INTER_LINEAR);
+  cv::resize(float_right, small_right, cv::Size(48, 32), 0, 0, cv::INTER_LINEAR);
   cv::resize(unscaled_half_range.Match(small_left, small_right), expected, left.size(), 0, 0, cv::INTER_LINEAR);
   expected *= 2.0;
   EXPECT_LE(cv::norm(scaled, expected, cv::NORM_INF), 1e-4);

@@ -233,4 +233,33 @@ NamedTensors ReadTensorDict(const std::vector<uint8_t>& file_bytes, const std::s
 
 NamedTensors ReadTensorDict(const std::string& path) { return ReadTensorDict(ReadFileBytes(path), path); }
 
+InferenceDefaults ReadInferenceDefaults(const std::vector<uint8_t>& file_bytes, const std::string& source) {
+  Archive archive(file_bytes, source);
+  Unpickler unpickler(source, archive.zip.entries()[archive.pickle_index].name, archive.Loader());
+  const Value* root = archive.Load(&unpickler);
+  InferenceDefaults defaults;
+  if (root->kind != ValueKind::kDict) return defaults;
+  const Value* entry = root->Get(kInferenceDefaultsKey);
+  if (entry == nullptr) return defaults;
+  if (!entry->IsStringKeyedDict()) {
+    THROW_DATA_ERROR(source) << "'" << kInferenceDefaultsKey << "' is a " << DescribeValue(entry)
+                             << ", expected a dict of str -> number";
+  }
+  for (const auto& [key, value] : entry->dict) {
+    if (value->kind == ValueKind::kFloat) {
+      defaults.emplace_back(key->text, value->float_value);
+    } else if (value->kind == ValueKind::kInt) {
+      defaults.emplace_back(key->text, static_cast<double>(value->int_value));
+    } else {
+      THROW_DATA_ERROR(source) << "'" << kInferenceDefaultsKey << "." << key->text << "' is a " << DescribeValue(value)
+                               << ", expected a number";
+    }
+  }
+  return defaults;
+}
+
+InferenceDefaults ReadInferenceDefaults(const std::string& path) {
+  return ReadInferenceDefaults(ReadFileBytes(path), path);
+}
+
 }  // namespace igev::ckpt

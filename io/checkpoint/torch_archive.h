@@ -56,21 +56,38 @@ NamedTensors ReadStateDict(const std::vector<uint8_t>& file_bytes, const std::st
 NamedTensors ReadTensorDict(const std::string& path);
 NamedTensors ReadTensorDict(const std::vector<uint8_t>& file_bytes, const std::string& source);
 
+// Numbers a checkpoint of this project may carry beside its state dict, such as the input scale
+// its model is best run at: the top-level dict's entry "inference_defaults", a dict of
+// str -> float ({'model': ..., 'inference_defaults': {'input_scale': 2.0}}). The authors' loaders
+// read only 'model', so such a file still loads there.
+using InferenceDefaults = std::vector<std::pair<std::string, double>>;
+constexpr const char* kInferenceDefaultsKey = "inference_defaults";
+
+// The inference defaults of a checkpoint, in file order; empty when it has none (every checkpoint
+// of the authors'). Throws igev::DataError for a file that is not a checkpoint, or whose entry is
+// not a dict of str -> number.
+InferenceDefaults ReadInferenceDefaults(const std::string& path);
+InferenceDefaults ReadInferenceDefaults(const std::vector<uint8_t>& file_bytes, const std::string& source);
+
 // Writes `tensors` as torch.save does, in the authors' checkpoint format: if `wrap_key` is non-empty
 // the file holds {wrap_key: OrderedDict(name -> tensor)}, else the OrderedDict itself. Names are
 // written as given (add "module." yourself to match nn.DataParallel checkpoints). Records that share
 // one storage object keep sharing it; views (offset, strides) are written as they are, after a bounds
 // check. Archive layout: "archive/data.pkl", "archive/data/<i>", "archive/version" = "3\n", every
 // entry STORED and 64-byte aligned. The path overload is atomic (temporary file, then rename).
-// Python's torch.load reads the result.
-void WriteStateDict(const std::string& path, const NamedTensors& tensors, const std::string& wrap_key = "model");
-void WriteStateDict(std::ostream& stream, const NamedTensors& tensors, const std::string& wrap_key = "model");
+// Python's torch.load reads the result. Non-empty `defaults` are written after the state dict under
+// kInferenceDefaultsKey (needs a wrap_key).
+void WriteStateDict(const std::string& path, const NamedTensors& tensors, const std::string& wrap_key = "model",
+                    const InferenceDefaults& defaults = {});
+void WriteStateDict(std::ostream& stream, const NamedTensors& tensors, const std::string& wrap_key = "model",
+                    const InferenceDefaults& defaults = {});
 
 // Writes a plain dict {name: tensor}, like the fixtures' .pt files (which LibTorch's torch::pickle_load
 // also reads: useful to cross-check the writer against PyTorch's own reader).
 void WriteTensorDict(const std::string& path, const NamedTensors& tensors);
 
 // The archive bytes WriteStateDict / WriteTensorDict produce (plain_dict selects the latter).
-std::vector<uint8_t> SerializeTensors(const NamedTensors& tensors, const std::string& wrap_key, bool plain_dict);
+std::vector<uint8_t> SerializeTensors(const NamedTensors& tensors, const std::string& wrap_key, bool plain_dict,
+                                      const InferenceDefaults& defaults = {});
 
 }  // namespace igev::ckpt

@@ -270,6 +270,30 @@ TEST(TorchArchive, RoundTripIsBitExact) {
   ExpectSameTensors(tensors, ReadTensorDict(plain));
 }
 
+TEST(TorchArchive, InferenceDefaultsTravelBesideTheStateDict) {
+  const NamedTensors tensors = SyntheticTensors();
+  const std::string dir = testing::CreateTestDir("torch_archive_defaults");
+  const std::string with = JoinPath(dir, "with.ckpt"), without = JoinPath(dir, "without.ckpt");
+  WriteStateDict(with, tensors, "model", {{"input_scale", 2.0}, {"other", -0.125}});
+  WriteStateDict(without, tensors, "model");
+  ExpectSameTensors(tensors, ReadStateDict(with));  // the state dict is still found
+  const InferenceDefaults defaults = ReadInferenceDefaults(with);
+  ASSERT_EQ(defaults.size(), 2u);
+  EXPECT_EQ(defaults[0].first, "input_scale");
+  EXPECT_EQ(defaults[0].second, 2.0);
+  EXPECT_EQ(defaults[1].second, -0.125);
+  EXPECT_TRUE(ReadInferenceDefaults(without).empty());
+  // Defaults need a {'model': ...} wrapper to sit beside.
+  EXPECT_THROW(SerializeTensors(tensors, "", false, {{"input_scale", 2.0}}), Error);
+}
+
+TEST(TorchArchive, AuthorsCheckpointsCarryNoInferenceDefaults) {
+  IGEV_SHARED_OR_SKIP(mvs, "fixtures/igev_mvs/weights.ckpt");
+  IGEV_SHARED_OR_SKIP(stereo, "fixtures/igev_stereo/weights.pth");
+  EXPECT_TRUE(ReadInferenceDefaults(mvs).empty());
+  EXPECT_TRUE(ReadInferenceDefaults(stereo).empty());
+}
+
 TEST(TorchArchive, WrittenArchiveLayoutMatchesTorchSave) {
   const std::vector<uint8_t> bytes = SerializeTensors(SyntheticTensors(), "model", false);
   internal::ZipReader zip(bytes.data(), bytes.size(), "<memory>");

@@ -1,6 +1,7 @@
 // WriteStateDict / WriteTensorDict: the pickle protocol 2 stream Python's pickler produces for
 // torch.save(obj) of a (nested) state dict, and its zip container.
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <ostream>
@@ -97,6 +98,12 @@ class Pickler {
       for (int i = 0; i < 8; ++i) Byte(static_cast<uint8_t>(static_cast<uint64_t>(v) >> (8 * i)));
     }
   }
+  void Float(double v) {  // BINFLOAT: big-endian IEEE double
+    uint64_t bits = 0;
+    std::memcpy(&bits, &v, sizeof(bits));
+    Op('G');
+    for (int i = 7; i >= 0; --i) Byte(static_cast<uint8_t>(bits >> (8 * i)));
+  }
   void IntTuple(const std::vector<int64_t>& values) {
     if (values.empty()) return Op(')');
     if (values.size() > 3) Op('(');
@@ -143,7 +150,10 @@ void CheckRecord(const std::string& name, const TensorRecord& t) {
 
 }  // namespace
 
-std::vector<uint8_t> SerializeTensors(const NamedTensors& tensors, const std::string& wrap_key, bool plain_dict) {
+std::vector<uint8_t> SerializeTensors(const NamedTensors& tensors, const std::string& wrap_key, bool plain_dict,
+                                      const InferenceDefaults& defaults) {
+  THROW_CHECK(defaults.empty() || (!wrap_key.empty() && !plain_dict))
+      << "inference defaults need a wrapped state dict ({'model': ..., 'inference_defaults': ...})";
   // Storages are numbered in order of first use, shared ones once, as torch.save does.
   std::map<const std::vector<uint8_t>*, size_t> storage_keys;
   std::vector<const TensorRecord*> storages;
@@ -192,6 +202,16 @@ std::vector<uint8_t> SerializeTensors(const NamedTensors& tensors, const std::st
     p.Op(end - begin > 1 ? 'u' : 's');
   }
   if (!wrap_key.empty()) p.Op('s');
+  if (!defaults.empty()) {
+    p.Unicode(kInferenceDefaultsKey, true);
+    p.Op('}'), p.Put();
+    for (const auto& [key, value] : defaults) {
+      p.Unicode(key, false);
+      p.Float(value);
+      p.Op('s');
+    }
+    p.Op('s');
+  }
   p.Op('.');
 
   internal::ZipWriter zip;
@@ -204,14 +224,16 @@ std::vector<uint8_t> SerializeTensors(const NamedTensors& tensors, const std::st
   return zip.Finish();
 }
 
-void WriteStateDict(std::ostream& stream, const NamedTensors& tensors, const std::string& wrap_key) {
-  const std::vector<uint8_t> bytes = SerializeTensors(tensors, wrap_key, false);
+void WriteStateDict(std::ostream& stream, const NamedTensors& tensors, const std::string& wrap_key,
+                    const InferenceDefaults& defaults) {
+  const std::vector<uint8_t> bytes = SerializeTensors(tensors, wrap_key, false, defaults);
   stream.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   THROW_CHECK(stream.good()) << "write failed";
 }
 
-void WriteStateDict(const std::string& path, const NamedTensors& tensors, const std::string& wrap_key) {
-  const std::vector<uint8_t> bytes = SerializeTensors(tensors, wrap_key, false);
+void WriteStateDict(const std::string& path, const NamedTensors& tensors, const std::string& wrap_key,
+                    const InferenceDefaults& defaults) {
+  const std::vector<uint8_t> bytes = SerializeTensors(tensors, wrap_key, false, defaults);
   WriteFileAtomically(path, [&](std::ostream& os) {
     os.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   });

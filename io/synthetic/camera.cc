@@ -106,4 +106,43 @@ std::vector<PinholeCamera> MakeRingRig(const RingRigOptions& options, const Eige
   return cameras;
 }
 
+bool LinearRigOptions::Check() const {
+  return num_views >= 1 && distance > 0 && step_disparity > 0 && min_elevation_deg <= max_elevation_deg &&
+         max_elevation_deg < 89 && min_elevation_deg > -89 && position_jitter >= 0 && rotation_jitter_deg >= 0;
+}
+
+std::vector<PinholeCamera> MakeLinearRig(const LinearRigOptions& options, const Eigen::Vector3d& target, int width,
+                                         int height, const Eigen::Matrix3d& K, Rng& rng) {
+  THROW_CHECK(options.Check()) << "invalid LinearRigOptions";
+  const double azimuth = rng.Uniform(0, 2 * M_PI);
+  const double elevation = rng.Uniform(options.min_elevation_deg, options.max_elevation_deg) * M_PI / 180;
+  const Eigen::Vector3d middle =
+      target + options.distance * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
+                                                  std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
+  const Eigen::Matrix4d middle_from_world = LookAt(middle, target, Eigen::Vector3d::UnitZ());
+  const Eigen::Matrix3d R = middle_from_world.topLeftCorner<3, 3>();
+  const Eigen::Vector3d right = R.row(0).transpose();
+  const double step = options.step_disparity * options.distance / K(0, 0);
+  const double centre = 0.5 * (options.num_views - 1);
+  std::vector<PinholeCamera> cameras;
+  for (int i = 0; i < options.num_views; ++i) {
+    Eigen::Vector3d eye = middle + (i - centre) * step * right;
+    eye += step * options.position_jitter * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal());
+    Eigen::Matrix3d Ri = R;
+    if (options.rotation_jitter_deg > 0) {
+      const Eigen::Vector3d axis = Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+      const double angle = options.rotation_jitter_deg * M_PI / 180 * rng.Normal();
+      Ri = Eigen::AngleAxisd(angle, axis).toRotationMatrix() * R;
+    }
+    PinholeCamera camera;
+    camera.width = width;
+    camera.height = height;
+    camera.K = K;
+    camera.cam_from_world.topLeftCorner<3, 3>() = Ri;
+    camera.cam_from_world.topRightCorner<3, 1>() = -Ri * eye;
+    cameras.push_back(camera);
+  }
+  return cameras;
+}
+
 }  // namespace igev::synthetic

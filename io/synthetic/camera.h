@@ -63,4 +63,26 @@ struct RingRigOptions {
 std::vector<PinholeCamera> MakeRingRig(const RingRigOptions& options, const Eigen::Vector3d& target, int width,
                                        int height, const Eigen::Matrix3d& K, Rng& rng);
 
+// A multi-baseline array: cameras in a row along the middle camera's x axis, all with its orientation
+// (a rectified set, as Middlebury's multi-view sequences), a fixed step between neighbours. The
+// middle camera stands at `distance` from `target` at an elevation ~ U(min, max) and a random azimuth,
+// looking at it. The step is chosen so that a point at the target's depth moves by `step_disparity`
+// pixels between neighbouring views (step = step_disparity * distance / f). With the jitters at zero
+// the set is exactly rectified (disparity per step = f * step / z); non-zero jitters make it a
+// hand-held row of photographs.
+struct LinearRigOptions {
+  int num_views = 9;
+  double distance = 3.0;
+  double step_disparity = 8;         // pixels per step at the target's depth
+  double min_elevation_deg = 5;
+  double max_elevation_deg = 30;
+  double position_jitter = 0;        // relative random jitter of each position (x step)
+  double rotation_jitter_deg = 0;    // random rotation of each camera about random axes
+
+  bool Check() const;
+};
+
+std::vector<PinholeCamera> MakeLinearRig(const LinearRigOptions& options, const Eigen::Vector3d& target, int width,
+                                         int height, const Eigen::Matrix3d& K, Rng& rng);
+
 }  // namespace igev::synthetic

@@ -72,6 +72,17 @@ struct MvsSetOptions {
   bool overwrite = false;      // false: scans already finished are skipped
   TabletopSceneOptions scene;  // default scale 500: DTU-like millimetre depths (~400-1200)
   RingRigOptions rig;          // num_views is taken from above; radius is set per scan from the fov
+  // Share of scans shot by a multi-baseline row of cameras (LinearRigOptions) instead of the ring:
+  // the small, nearly parallel baselines of rectified sequences and hand-held photo rows, which a ring
+  // never shows. Per such scan the step's disparity at the target is log-uniform in
+  // [min_step_disparity, max_step_disparity] pixels, and with probability linear_jitter_probability
+  // the row is hand-held (linear_jittered's jitters) instead of exactly rectified.
+  double linear_rig_probability = 0;
+  double min_step_disparity = 1.5;
+  double max_step_disparity = 24;
+  double linear_jitter_probability = 0.5;
+  LinearRigOptions linear;           // num_views, distance and step_disparity are set per scan
+  LinearRigOptions linear_jittered;  // the same with the hand-held jitters
   TextureBankOptions textures;
   CameraEffectsOptions effects;
   RenderOptions render;
@@ -80,6 +91,31 @@ struct MvsSetOptions {
 };
 
 void GenerateMvsSet(const MvsSetOptions& options);
+
+// Rectified multi-baseline sets in the layout igev_eval_mvs reads (io/multibaseline.h), one folder
+// per scene: scene_NNN/im0.png .. im{N-1}.png (views equally spaced along +x, one camera, exactly
+// rectified) and disp{r}.pfm, the exact disparity per view step of the middle view r = N / 2 (0 =
+// background). The scenes are the MVS sets' (MvsSetOptions.scene and textures), seen from the front;
+// the step is set per scene so that the reference's largest disparity (its 1st-percentile depth)
+// is U(min_max_disparity, max_max_disparity) pixels a step: the synthetic twin of a real set with
+// the same disparities per step (tsukuba: 5 to 14 px a step at 384x288).
+struct MultiBaselineSetOptions {
+  std::string output_dir;
+  int num_scenes = 4;
+  int first_scene = 0;
+  int num_views = 5;
+  int width = 384;
+  int height = 288;
+  uint64_t seed = 0;
+  double min_max_disparity = 12;
+  double max_max_disparity = 16;
+  bool overwrite = false;
+  MvsSetOptions mvs;   // scene content, textures, effects, rendering (its rig options are unused)
+
+  bool Check() const;
+};
+
+void GenerateMultiBaselineSet(const MultiBaselineSetOptions& options);
 
 struct StereoSetOptions {
   std::string output_dir;

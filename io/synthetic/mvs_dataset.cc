@@ -68,6 +68,21 @@ ScanContent MakeScan(const MvsSetOptions& options, TextureBank& bank, const Rng&
   scene_options.floor_size = std::max(scene_options.floor_size, static_cast<float>(2 * (distance + cluster)));
   Rng scene_rng = scan_rng.Fork(1);
   scan.scene = GenerateTabletopScene(scene_options, bank, scene_rng);
+  // A stream of its own, so that sets without linear rigs are rendered as before.
+  Rng kind_rng = scan_rng.Fork(3);
+  if (options.linear_rig_probability > 0 && kind_rng.Bernoulli(options.linear_rig_probability)) {
+    LinearRigOptions rig =
+        kind_rng.Bernoulli(options.linear_jitter_probability) ? options.linear_jittered : options.linear;
+    rig.num_views = options.num_views;
+    rig.distance = distance * options.scene.scale;
+    // The row's whole span stays within 60% of the image width at the target, so that the target
+    // stays in view of the outer cameras.
+    const double widest = 0.6 * options.width / std::max(1, options.num_views - 1);
+    const double hi = std::max(options.min_step_disparity, std::min(options.max_step_disparity, widest));
+    rig.step_disparity = kind_rng.LogUniform(options.min_step_disparity, hi);
+    scan.cameras = MakeLinearRig(rig, scan.scene.focus.cast<double>(), options.width, options.height, K, kind_rng);
+    return scan;
+  }
   RingRigOptions rig = options.rig;
   rig.num_views = options.num_views;
   rig.radius = distance * options.scene.scale;
@@ -161,13 +176,17 @@ MvsSetOptions::MvsSetOptions() {
   rig.target_jitter = 0.03;
   rig.roll_jitter_deg = 2;
   render.supersample = 2;
+  linear_jittered.position_jitter = 0.1;
+  linear_jittered.rotation_jitter_deg = 0.5;
 }
 
 bool MvsSetOptions::Check() const {
   return !output_dir.empty() && num_scenes >= 1 && first_scene >= 0 && num_views >= 5 && width >= 32 &&
          height >= 32 && num_lights >= 1 && num_lights <= 64 && intrinsics_scale > 0 && !cameras_folder.empty() &&
          !depth_folder.empty() && depth_margin >= 0 && depth_margin < 0.5 && max_sources >= 1 &&
-         min_fov_deg > 5 && min_fov_deg <= max_fov_deg && max_fov_deg < 150 && scene.Check() &&
+         linear_rig_probability >= 0 && linear_rig_probability <= 1 && min_step_disparity > 0 &&
+         min_step_disparity <= max_step_disparity && linear_jitter_probability >= 0 &&
+         linear_jitter_probability <= 1 && min_fov_deg > 5 && min_fov_deg <= max_fov_deg && max_fov_deg < 150 && scene.Check() &&
          textures.Check() && effects.Check() && render.Check();
 }
 
@@ -200,6 +219,76 @@ void GenerateMvsSet(const MvsSetOptions& options) {
     progress.Step(scan_name);
   }
   WriteScanList(options.output_dir, "scans.txt");
+}
+
+bool MultiBaselineSetOptions::Check() const {
+  return !output_dir.empty() && num_scenes >= 1 && first_scene >= 0 && num_views >= 2 && width >= 32 &&
+         height >= 32 && min_max_disparity > 0 && min_max_disparity <= max_max_disparity && mvs.scene.Check() &&
+         mvs.textures.Check() && mvs.effects.Check() && mvs.render.Check();
+}
+
+void GenerateMultiBaselineSet(const MultiBaselineSetOptions& options) {
+  THROW_CHECK(options.Check()) << "invalid MultiBaselineSetOptions";
+  LogHeading("Synthetic multi-baseline sets in " + options.output_dir);
+  LOG_INFO << options.num_scenes << " scenes x " << options.num_views << " views, " << options.width << "x"
+           << options.height << ", largest disparity " << options.min_max_disparity << "-" << options.max_max_disparity
+           << " px a step, seed " << options.seed;
+  CreateDirs(options.output_dir);
+  MvsSetOptions mvs = options.mvs;
+  mvs.output_dir = options.output_dir;
+  mvs.width = options.width;
+  mvs.height = options.height;
+  mvs.num_views = options.num_views;
+  mvs.linear_rig_probability = 1;
+  mvs.linear_jitter_probability = 0;
+  TextureBank bank(mvs.textures);
+  const Rng root(options.seed);
+  const int ref = options.num_views / 2;
+  ProgressReporter progress("scene", options.num_scenes);
+  for (int i = options.first_scene; i < options.first_scene + options.num_scenes; ++i) {
+    const std::string name = Format("scene_%03d", i);
+    if (!options.overwrite && internal::IsDone(options.output_dir, name)) {
+      progress.Skip(name, "already generated");
+      continue;
+    }
+    const Rng scan_rng = root.Fork(static_cast<uint64_t>(i));
+    const ScanContent scan = MakeScan(mvs, bank, scan_rng);
+    const Renderer renderer(scan.scene, mvs.render.num_threads);
+    // The step follows from the reference's depths: its nearest surfaces move max_disparity a step.
+    const PinholeCamera& middle = scan.cameras[ref];
+    const GeometryBuffer g_ref = renderer.Trace(middle, mvs.render);
+    std::vector<float> depths;
+    for (int y = 0; y < g_ref.depth.rows; ++y) {
+      for (int x = 0; x < g_ref.depth.cols; ++x) {
+        if (g_ref.depth.at<float>(y, x) > 0) depths.push_back(g_ref.depth.at<float>(y, x));
+      }
+    }
+    THROW_CHECK(!depths.empty()) << name << ": the reference view sees nothing";
+    std::nth_element(depths.begin(), depths.begin() + depths.size() / 100, depths.end());
+    const double near = depths[depths.size() / 100];
+    Rng step_rng = scan_rng.Fork(4);
+    const double max_disparity = step_rng.Uniform(options.min_max_disparity, options.max_max_disparity);
+    const double focal = middle.K(0, 0);
+    const double step = max_disparity * near / focal;
+    Rng light_rng = scan_rng.Fork(100);
+    const Lighting lighting = RandomLighting(scan.scene, false, light_rng);
+    const std::string dir = JoinPath(options.output_dir, name);
+    CreateDirs(dir);
+    for (int k = 0; k < options.num_views; ++k) {
+      const PinholeCamera camera = middle.Shifted(Eigen::Vector3d((k - ref) * step, 0, 0));
+      const GeometryBuffer g = k == ref ? g_ref : renderer.Trace(camera, mvs.render);
+      Rng effects_rng = scan_rng.Fork(1000 + 64 * k);
+      const CameraEffects effects = CameraEffects::Draw(mvs.effects, effects_rng);
+      const cv::Mat radiance = renderer.Shade(g, lighting, mvs.render);
+      const cv::Mat image = ApplyCameraEffects(radiance, lighting.NominalExposure(), effects, effects_rng);
+      io::WriteImageRgb(JoinPath(dir, Format("im%d.png", k)), image);
+    }
+    cv::Mat disparity = DisparityFromDepth(g_ref.depth, focal, step);
+    disparity.setTo(0, ~(g_ref.depth > 0));
+    io::WritePfm(JoinPath(dir, Format("disp%d.pfm", ref)), disparity);
+    internal::MarkDone(options.output_dir, name);
+    progress.Step(name + Format(": step for %d px", static_cast<int>(std::lround(max_disparity))));
+  }
 }
 
 }  // namespace igev::synthetic

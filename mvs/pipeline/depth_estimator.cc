@@ -30,16 +30,18 @@ bool DepthEstimatorOptions::Check() const {
 
 namespace {
 
-// (3, H, W) float tensor in [-1, 1] of an RGB image resized to `size`.
+// (3, H, W) float tensor in [-1, 1] of an RGB image resized to `size`. The authors' order: map the
+// 8-bit image to [-1, 1] in float32 first, then resize the float image (cv2.resize, INTER_LINEAR).
+// Resizing the 8-bit image first rounds through OpenCV's fixed-point 8-bit path and moves the depth
+// maps by up to a few 1e-4 relative (the e2e fixture's test catches it).
 torch::Tensor LoadNormalizedImage(const std::string& path, const WorkingSize& size) {
-  cv::Mat rgb = io::ReadImageRgb(path);
-  if (rgb.cols != size.width || rgb.rows != size.height) {
-    cv::Mat resized;
-    cv::resize(rgb, resized, cv::Size(size.width, size.height), 0, 0, cv::INTER_LINEAR);
-    rgb = resized;
-  }
   cv::Mat f;
-  rgb.convertTo(f, CV_32FC3, 2.0 / 255.0, -1.0);
+  io::ReadImageRgb(path).convertTo(f, CV_32FC3, 2.0 / 255.0, -1.0);
+  if (f.cols != size.width || f.rows != size.height) {
+    cv::Mat resized;
+    cv::resize(f, resized, cv::Size(size.width, size.height), 0, 0, cv::INTER_LINEAR);
+    f = resized;
+  }
   return torch::from_blob(f.data, {size.height, size.width, 3}, torch::kFloat32).permute({2, 0, 1}).clone();
 }
 

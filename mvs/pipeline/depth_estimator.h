@@ -1,9 +1,9 @@
 // The depth-estimation controller: runs IGEV-MVS over the problems of an MvsScene and writes every
 // view's outputs (depth_outputs.h) plus pair.txt and depth_summary.json into the output folder.
 //
-// Preprocessing follows the authors' dtu_yao_eval.py exactly: RGB read as 8-bit, resized with
-// bilinear interpolation (cv::resize INTER_LINEAR, as cv2.resize) to the working size, scaled to
-// [-1, 1] as 2·(rgb/255) − 1, intrinsics scaled per axis without half-pixel terms; the reference
+// Preprocessing follows the authors' dtu_yao_eval.py exactly: RGB read as 8-bit, scaled to [-1, 1]
+// as 2·(rgb/255) − 1 in float32, then resized with bilinear interpolation (cv::resize INTER_LINEAR,
+// as cv2.resize) to the working size, intrinsics scaled per axis without half-pixel terms; the reference
 // and the first num_views−1 sources of its list; the depth range of the problem. So with the DTU
 // layout, the same checkpoint gives the same depth maps as their evaluate_mvs.py.
 //

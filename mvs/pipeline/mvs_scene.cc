@@ -123,6 +123,41 @@ MvsScene LoadColmapScene(const std::string& workspace, const SceneOptions& optio
   return scene;
 }
 
+MvsScene MultiBaselineScene(const io::MultiBaselineSet& set, double focal, double depth_min, double depth_max) {
+  THROW_CHECK(focal > 0 && depth_min > 0 && depth_max > depth_min)
+      << "MultiBaselineScene: need focal > 0 and 0 < depth_min < depth_max";
+  MvsScene scene;
+  const int n = static_cast<int>(set.view_paths.size());
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
+  K(0, 0) = K(1, 1) = focal;
+  K(0, 2) = 0.5 * (set.image_size.width - 1);
+  K(1, 2) = 0.5 * (set.image_size.height - 1);
+  for (int k = 0; k < n; ++k) {
+    MvsView view;
+    view.index = k;
+    view.name = std::filesystem::path(set.view_paths[k]).filename().string();
+    view.image_path = set.view_paths[k];
+    view.width = set.image_size.width;
+    view.height = set.image_size.height;
+    view.K = K;
+    view.world_to_cam(0, 3) = -k;  // camera centre at x = k
+    scene.views.push_back(view);
+  }
+  MvsProblem problem;
+  problem.ref = set.reference;
+  for (int step = 1; step < n; ++step) {
+    for (const int k : {set.reference + step, set.reference - step}) {
+      if (k < 0 || k >= n) continue;
+      problem.sources.push_back(k);
+      problem.scores.push_back(1.0 / step);
+    }
+  }
+  problem.depth_min = depth_min;
+  problem.depth_max = depth_max;
+  scene.problems.push_back(problem);
+  return scene;
+}
+
 MvsScene LoadDtuScene(const std::string& scan_dir, const SceneOptions& options) {
   THROW_CHECK(options.Check()) << "invalid scene options";
   if (!DirExists(scan_dir)) THROW_DATA_ERROR(scan_dir) << "scan folder does not exist";

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "io/multibaseline.h"
 #include "mvs/pipeline/view_selection.h"
 
 namespace igev::mvs {
@@ -58,6 +59,13 @@ MvsScene LoadColmapScene(const std::string& workspace, const SceneOptions& optio
 
 // Input B. Throws DataError naming the cam file / pair.txt on bad input.
 MvsScene LoadDtuScene(const std::string& scan_dir, const SceneOptions& options);
+
+// A rectified multi-baseline set (io/multibaseline.h) as calibrated views: one pinhole camera of
+// focal length `focal` with the principal point at the image centre, view k at x = k (baseline 1
+// per step, no rotation), and one problem, the reference view, with every other view as a source,
+// nearest first (at equal distance the right one, +x, first) and the depth range
+// [depth_min, depth_max].
+MvsScene MultiBaselineScene(const io::MultiBaselineSet& set, double focal, double depth_min, double depth_max);
 
 // Network input size for an image of width x height: both multiples of 32. With explicit
 // width/height (> 0) those are rounded to the nearest multiple of 32 (at least 32); otherwise the

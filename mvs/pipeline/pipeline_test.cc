@@ -285,6 +285,38 @@ TEST(DepthEstimation, RealWorkspaceWithFixtureWeightsWritesEveryOutputAndResumes
   }
 }
 
+// The authors' preprocessing end to end on real images that need resizing (1600x1200 JPEGs to
+// 384x288): their depth maps, recorded with the shared random weights, are reproduced. Resizing the
+// 8-bit image before the [-1, 1] mapping (instead of after it, as dtu_yao_eval.py does) misses
+// them by 2e-4 to 4e-4 relative, mostly at the borders; the authors' order by about 1e-6.
+TEST(DepthEstimation, DtuLayoutReproducesTheAuthorsDepthMaps) {
+  IGEV_SHARED_OR_SKIP(scan, "fixtures/igev_mvs_e2e/scan");
+  IGEV_SHARED_OR_SKIP(expected_dir, "fixtures/igev_mvs_e2e/expected_depth");
+  IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
+  const MvsScene scene = LoadDtuScene(scan, SceneOptions());
+  DepthEstimatorOptions options;
+  options.weights = weights;
+  options.iterations = 8;
+  options.num_views = 5;
+  options.width = 384;
+  options.height = 288;
+  const std::string out = igev::testing::CreateTestDir("e2e_depth");
+  const auto results = RunDepthEstimation(scene, out, options);
+  ASSERT_EQ(results.size(), 5u);
+  for (const ViewDepthResult& r : results) {
+    ASSERT_EQ(r.status, "done") << r.name;
+    const cv::Mat depth = io::ReadPfm(MakeViewOutputPaths(out, r.name).depth_pfm);
+    const cv::Mat expected = io::ReadPfm(JoinPath(expected_dir, r.name + ".pfm"));
+    ASSERT_EQ(depth.size(), expected.size()) << r.name;
+    cv::Mat relative;
+    cv::divide(cv::abs(depth - expected), expected, relative);
+    double max_rel = 0;
+    cv::minMaxLoc(relative, nullptr, &max_rel);
+    EXPECT_LT(max_rel, 3e-5) << r.name << ": the resize order moves the maps by ~3e-4";
+    EXPECT_LT(cv::mean(relative)[0], 2e-6) << r.name;
+  }
+}
+
 TEST(DepthEstimation, MissingWeightsIsAClearError) {
   MvsScene scene;
   DepthEstimatorOptions options;

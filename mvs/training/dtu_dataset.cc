@@ -44,6 +44,7 @@ void DtuTrainOptions::Check() const {
   THROW_CHECK_GE(num_views, 2) << "DtuTrainOptions.num_views";
   THROW_CHECK_GT(intrinsics_scale, 0.0) << "DtuTrainOptions.intrinsics_scale";
   THROW_CHECK(min_scale > 0 && min_scale <= max_scale) << "DtuTrainOptions: need 0 < min_scale <= max_scale";
+  THROW_CHECK(max_range_widening >= 0) << "DtuTrainOptions: max_range_widening must be >= 0";
   THROW_CHECK(crop_height >= 0 && crop_width >= 0 && crop_height % 32 == 0 && crop_width % 32 == 0)
       << "DtuTrainOptions: crop " << crop_height << "x" << crop_width << " must be multiples of 32";
   THROW_CHECK((crop_height == 0) == (crop_width == 0)) << "DtuTrainOptions: give both crop sizes or neither";
@@ -175,6 +176,14 @@ MvsSample DtuTrainDataset::Load(int64_t index, Rng* rng) const {
     sample.images.push_back(image);
     sample.intrinsics.push_back(k);
     sample.extrinsics.push_back(ext);
+  }
+  if (rng != nullptr && options_.robust && options_.max_range_widening > 0) {
+    const double inv_near = 1.0 / sample.depth_min, inv_far = 1.0 / sample.depth_max;
+    const double span = inv_near - inv_far;
+    const double near = inv_near + rng->Uniform(0, options_.max_range_widening) * span;
+    const double far = std::max(inv_far - rng->Uniform(0, options_.max_range_widening) * span, 0.25 * inv_far);
+    sample.depth_min = 1.0 / near;
+    sample.depth_max = 1.0 / far;
   }
   const int width = sample.images[0].cols, height = sample.images[0].rows;
   const std::string depth_dir = JoinPath(root, options_.depth_folder + "/" + scan);

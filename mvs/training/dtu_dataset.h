@@ -46,6 +46,11 @@ struct DtuTrainOptions {
   bool robust = true;
   double min_scale = 0.8;
   double max_scale = 1.25;
+  // Depth-range widening (not in the authors' code): the sampled range of a robust sample grows in
+  // inverse depth by U(0, w) x its inverse-depth span on each side (the far end at most to a quarter
+  // of its inverse depth), so the network sees ranges wider than the scene, as a user's (from sparse
+  // points, or a guess) are. 0 = the cam file's range, as the authors.
+  double max_range_widening = 0;
   bool color_jitter = true;          // ColorJitter(brightness 0.5, contrast 0.5) per image
   ColorJitterOptions jitter = MvsColorJitter();
   // Random crop (not in the authors' code; for speed): crop_height x crop_width pixels at an offset

@@ -118,6 +118,7 @@ class MvsTask : public TrainTask {
     data.intrinsics_scale = options.intrinsics_scale;
     data.lights = options.lights;
     data.robust = options.robust;
+    data.max_range_widening = options.max_range_widening;
     data.color_jitter = options.color_jitter;
     data.crop_height = options.crop_height;
     data.crop_width = options.crop_width;

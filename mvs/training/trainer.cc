@@ -68,6 +68,7 @@ nlohmann::json OptionsJson(const TrainOptions& o) {
   j["seed"] = o.seed;
   j["num_views"] = o.num_views;
   j["robust"] = o.robust;
+  if (o.max_range_widening > 0) j["max_range_widening"] = o.max_range_widening;
   j["color_jitter"] = o.color_jitter;
   j["stereo_dataset"] = o.stereo_dataset;
   j["freeze_bn"] = o.freeze_bn;
@@ -141,8 +142,6 @@ void TrainOptions::Check() const {
   THROW_CHECK_GE(val_every, 0) << "TrainOptions.val_every";
   THROW_CHECK_GE(log_every, 1) << "TrainOptions.log_every";
   THROW_CHECK_GE(run_steps, 0) << "TrainOptions.run_steps";
-  THROW_CHECK(init_weights.empty() || warm_start.empty())
-      << "TrainOptions: init_weights and warm_start are exclusive (all weights, or the matching ones)";
   THROW_CHECK(!eval_only || warm_start.empty())
       << "TrainOptions: evaluation needs complete weights (init_weights or resume), not a warm start";
   THROW_CHECK(warm_start_prefixes.empty() || !warm_start.empty()) << "TrainOptions: warm_start_prefixes without warm_start";
@@ -175,7 +174,7 @@ namespace {
 // Writes `tensors` as a checkpoint in the authors' format; with fp16, floating tensors are stored as
 // float16 unless that overflows (those stay float32). `source` names the input in the log.
 void WriteShippable(const core::NamedTorchTensors& tensors, const std::string& output, bool fp16,
-                    const std::string& source) {
+                    const std::string& source, const ckpt::InferenceDefaults& defaults = {}) {
   ckpt::NamedTensors records;
   int kept_fp32 = 0;
   for (const auto& [name, t] : tensors) {
@@ -192,15 +191,22 @@ void WriteShippable(const core::NamedTorchTensors& tensors, const std::string& o
   }
   const std::string parent = std::filesystem::path(output).parent_path().string();
   if (!parent.empty()) CreateDirs(parent);
-  ckpt::WriteStateDict(output, records, "model");
+  ckpt::WriteStateDict(output, records, "model", defaults);
   LOG_INFO << "Wrote " << records.size() << " tensors from " << source << " to " << output
            << (fp16 ? " as float16" : "") << (kept_fp32 ? " (" + std::to_string(kept_fp32) + " kept in float32)" : "");
 }
 
 }  // namespace
 
-void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16) {
-  WriteShippable(core::LoadCheckpoint(input, ""), output, fp16, input);
+void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16,
+                      const ckpt::InferenceDefaults& defaults) {
+  // The input's own defaults are kept, unless `defaults` names them anew.
+  ckpt::InferenceDefaults merged = defaults;
+  for (const auto& [key, value] : ckpt::ReadInferenceDefaults(input)) {
+    const bool given = std::any_of(merged.begin(), merged.end(), [&](const auto& kv) { return kv.first == key; });
+    if (!given) merged.emplace_back(key, value);
+  }
+  WriteShippable(core::LoadCheckpoint(input, ""), output, fp16, input, merged);
 }
 
 void AverageCheckpoints(const std::vector<std::string>& inputs, std::vector<double> weights,
@@ -294,16 +300,21 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
     for (const auto& [name, rec] : ckpt::ReadTensorDict(base + ".optim.pt")) optim.emplace_back(name, core::ToTorch(rec));
     optimizer.LoadStateTensors(optim, base + ".optim.pt");
     LOG_INFO << "Resumed from " << resume << " at step " << state.step;
-  } else if (!options.init_weights.empty()) {
-    core::LoadStateDictStrict(net, core::LoadCheckpoint(options.init_weights, "module."), options.init_weights);
-    LOG_INFO << "Initial weights from " << options.init_weights;
-  } else if (!options.warm_start.empty()) {
-    const core::PartialLoad load = core::LoadStateDictMatching(
-        net, core::LoadCheckpoint(options.warm_start, "module."), options.warm_start_prefixes);
-    THROW_CHECK(!load.loaded.empty()) << options.warm_start << ": no tensor matches the network by name and shape";
-    LOG_INFO << "Warm start from " << options.warm_start << ": " << load.loaded.size() << " tensors copied, "
-             << load.skipped.size() << " of the file's selected tensors skipped (other shape or absent), "
-             << load.untouched.size() << " of the network's left at their initialisation";
+  } else {
+    if (!options.init_weights.empty()) {
+      core::LoadStateDictStrict(net, core::LoadCheckpoint(options.init_weights, "module."), options.init_weights);
+      LOG_INFO << "Initial weights from " << options.init_weights;
+    }
+    if (!options.warm_start.empty()) {
+      // Over the initial weights, if any: e.g. the stereo model's matching layers into the MVS model.
+      const core::PartialLoad load = core::LoadStateDictMatching(
+          net, core::LoadCheckpoint(options.warm_start, "module."), options.warm_start_prefixes);
+      THROW_CHECK(!load.loaded.empty()) << options.warm_start << ": no tensor matches the network by name and shape";
+      LOG_INFO << "Warm start from " << options.warm_start << ": " << load.loaded.size() << " tensors copied, "
+               << load.skipped.size() << " of the file's selected tensors skipped (other shape or absent), "
+               << load.untouched.size() << " of the network's left at "
+               << (options.init_weights.empty() ? "their initialisation" : "the initial weights");
+    }
   }
   net.to(device);
 

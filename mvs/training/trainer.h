@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "io/checkpoint/torch_archive.h"
 #include "mvs/training/schedule.h"
 
 namespace igev::training {
@@ -35,9 +36,10 @@ struct TrainOptions {
                                // in output_dir if any, "" = fresh start
   std::string init_weights;    // start from these weights (any checkpoint in the authors' format)
                                // with a fresh optimiser; ignored when resuming
-  std::string warm_start;      // or: copy only the tensors whose names (and shapes) match, e.g. the
-                               // shipped IGEV-MVS model's feature network into IGEV-Stereo; the rest
-                               // keeps its fresh initialisation. Ignored when resuming.
+  std::string warm_start;      // then copy the tensors of this file whose names (and shapes) match, e.g.
+                               // the shipped IGEV-MVS model's feature network into IGEV-Stereo; the
+                               // rest keeps init_weights' values, or its fresh initialisation without
+                               // them. Ignored when resuming.
   std::vector<std::string> warm_start_prefixes;  // names to take from warm_start (empty = all matching)
   int64_t steps = 1000;        // optimiser steps in total (train_stereo.py --num_steps 200000); with
                                // schedule_steps = 0 it also sets the LR schedule's length, so keep it
@@ -73,6 +75,7 @@ struct TrainOptions {
   std::string list_file;
   std::vector<int> lights;     // DTU light indices to train on (empty = all present)
   bool robust = true;
+  double max_range_widening = 0;  // DtuTrainOptions.max_range_widening
   bool color_jitter = true;
   // Stereo data.
   std::string stereo_dataset = "sceneflow";  // sceneflow | kitti | middlebury
@@ -101,8 +104,11 @@ TrainSummary RunTraining(const TrainOptions& options);
 
 // Converts a checkpoint in the authors' format to another one with floating tensors stored as
 // float16 where that is exact enough (|x| <= 65504; others stay float32), for shipping. Loading
-// converts back to float32 exactly (every float16 is a float32).
-void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16);
+// converts back to float32 exactly (every float16 is a float32). `defaults` (e.g. {"input_scale", 2})
+// are stored beside the state dict (io/checkpoint/torch_archive.h), with the input's own for the
+// keys they do not name.
+void ExportCheckpoint(const std::string& input, const std::string& output, bool fp16,
+                      const ckpt::InferenceDefaults& defaults = {});
 
 // Writes the weighted mean of checkpoints of one network (weights normalised to sum 1; empty = equal
 // weights): floating tensors averaged in float64 and stored as float32 (float16 with fp16), integer
