@@ -76,6 +76,8 @@ add_subdirectory(mvs)
 if(NOT IGEV_NETWORK_ONLY)
   add_subdirectory(fusion)
   add_subdirectory(eval)
+  # igev_report: report.html of a workspace or an evaluation (torch-free); before apps, which call it.
+  add_subdirectory(report)
   add_subdirectory(apps)
 endif()
 if(TESTS_ENABLED)

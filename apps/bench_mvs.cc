@@ -4,6 +4,7 @@
 //             [--threads 0] [--weights W] [--reference] [--json out.json]
 //             [--case case.pt]
 //             [--bf16] [--adaptive T [--adaptive-min 4]]
+//             [--device cpu|cuda|cuda:N [--no-tf32] [--cudnn-benchmark]]
 //
 // For every size (views × height × width): median wall time of the whole forward (test mode,
 // inference mode, float32, batch 1) and of each stage (features, cost volume, regularisation,
@@ -21,9 +22,26 @@
 // the mode ran, and max / mean |difference| of the final depth (scene units) and of the final
 // index in depth samples (normalised index × (D − 1)). Random weights and random images make the
 // convergence of --adaptive meaningless: use trained --weights and real views for that.
+//
+// --device cuda (a CUDA LibTorch; docs/gpu.md): the network and the inputs on the GPU. Every timed
+// forward is bracketed by torch::cuda::synchronize(), so the median total is the GPU's time, not the
+// time to queue its kernels; the timed runs run with the stage timers off, and one extra run with
+// them on gives the stage columns, which are NOT synchronised on CUDA (IGEVMVS's stage laps do not
+// wait for the GPU: treat them as launch order, not cost). Peak GPU memory is the CUDA caching
+// allocator's peak of allocated and of reserved bytes over the timed runs (its cache emptied and
+// its peaks reset before each size), read through c10/cuda when the build has IGEV_WITH_CUDA
+// (apps/bench.cmake), else reported as -1. --bf16 on CUDA runs the mode network under CUDA
+// autocast to bfloat16 for the whole forward (IGEVMVSOptions.bf16 is CPU autocast, per stage, and
+// does nothing on CUDA); the authors' mixed_precision is autocast over almost the whole forward too.
+// TF32: LibTorch's defaults (cuDNN convolutions may use TF32, cuBLAS matmuls not) unless --no-tf32.
 #include <CLI/CLI.hpp>
+#include <ATen/autocast_mode.h>
 #include <nlohmann/json.hpp>
+#include <torch/cuda.h>
 #include <torch/torch.h>
+#ifdef IGEV_WITH_CUDA
+#include <c10/cuda/CUDACachingAllocator.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -40,6 +58,7 @@
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
+#include "io/base/progress.h"
 #include "mvs/igev_mvs.h"
 #include "stereo/core/cpu_allocator.h"
 #include "stereo/core/runtime.h"
@@ -109,6 +128,103 @@ struct Input {
   torch::Tensor images, proj, depth_min, depth_max;
 };
 
+// ---- Device helpers (compile against CPU-only LibTorch builds too; the same block is in
+// bench_stereo.cc).
+
+// Waits for the work queued on a CUDA device (nothing on CPU), so that clocks read around it time
+// the work rather than its launch.
+void Sync(const torch::Device& device) {
+  if (device.is_cuda()) torch::cuda::synchronize(device.has_index() ? device.index() : -1);
+}
+
+// Peak GPU memory of the CUDA caching allocator in MiB; -1 where not measured.
+struct GpuPeak {
+  double allocated_mib = -1, reserved_mib = -1;
+};
+
+bool GpuStatsCompiled() {
+#ifdef IGEV_WITH_CUDA
+  return true;
+#else
+  return false;
+#endif
+}
+
+// Empties the allocator's cache and resets its peaks (before a measurement).
+void ResetGpuPeak(const torch::Device& device) {
+#ifdef IGEV_WITH_CUDA
+  if (!device.is_cuda()) return;
+  c10::cuda::CUDACachingAllocator::emptyCache();
+  c10::cuda::CUDACachingAllocator::resetPeakStats(device.has_index() ? device.index() : 0);
+#else
+  (void)device;
+#endif
+}
+
+GpuPeak ReadGpuPeak(const torch::Device& device) {
+  GpuPeak peak;
+#ifdef IGEV_WITH_CUDA
+  if (!device.is_cuda()) return peak;
+  const auto stats = c10::cuda::CUDACachingAllocator::getDeviceStats(device.has_index() ? device.index() : 0);
+  // Index 0 of each StatArray is StatType::AGGREGATE (all pools).
+  peak.allocated_mib = static_cast<double>(stats.allocated_bytes[0].peak) / (1 << 20);
+  peak.reserved_mib = static_cast<double>(stats.reserved_bytes[0].peak) / (1 << 20);
+#else
+  (void)device;
+#endif
+  return peak;
+}
+
+// CUDA autocast to bfloat16 while it exists (does nothing when constructed disabled); restores the
+// previous state and clears autocast's weight-cast cache at the end.
+class CudaBf16Autocast {
+ public:
+  explicit CudaBf16Autocast(bool enabled) : enabled_(enabled) {
+    if (!enabled_) return;
+#if TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 4)
+    previous_enabled_ = at::autocast::is_autocast_enabled(at::kCUDA);
+    previous_dtype_ = at::autocast::get_autocast_dtype(at::kCUDA);
+    at::autocast::set_autocast_dtype(at::kCUDA, at::kBFloat16);
+    at::autocast::set_autocast_enabled(at::kCUDA, true);
+#else
+    previous_enabled_ = at::autocast::is_enabled();
+    previous_dtype_ = at::autocast::get_autocast_gpu_dtype();
+    at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
+    at::autocast::set_enabled(true);
+#endif
+    at::autocast::increment_nesting();
+  }
+  ~CudaBf16Autocast() {
+    if (!enabled_) return;
+#if TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 4)
+    at::autocast::set_autocast_enabled(at::kCUDA, previous_enabled_);
+    at::autocast::set_autocast_dtype(at::kCUDA, previous_dtype_);
+#else
+    at::autocast::set_enabled(previous_enabled_);
+    at::autocast::set_autocast_gpu_dtype(previous_dtype_);
+#endif
+    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
+  }
+  CudaBf16Autocast(const CudaBf16Autocast&) = delete;
+  CudaBf16Autocast& operator=(const CudaBf16Autocast&) = delete;
+
+ private:
+  bool enabled_;
+  bool previous_enabled_ = false;
+  at::ScalarType previous_dtype_ = at::kHalf;
+};
+
+// The CUDA numerics settings in force, for the report.
+nlohmann::json CudaSettings() {
+  auto& ctx = at::globalContext();
+  return {{"tf32_cudnn", ctx.allowTF32CuDNN()},
+          {"tf32_cublas", ctx.allowTF32CuBLAS()},
+          {"cudnn_benchmark", ctx.benchmarkCuDNN()},
+          {"cudnn_deterministic", ctx.deterministicCuDNN()},
+          {"torch_version", TORCH_VERSION},
+          {"gpu_memory_stats", GpuStatsCompiled()}};
+}
+
 Input SyntheticInput(const Size& size) {
   Input in;
   in.name = std::to_string(size.views) + "x" + std::to_string(size.height) + "x" + std::to_string(size.width);
@@ -135,12 +251,42 @@ Input CaseInput(const std::string& path) {
   return in;
 }
 
+Input OnDevice(const Input& in, const torch::Device& device) {
+  if (device.is_cpu()) return in;
+  Input out = in;
+  out.images = in.images.to(device);
+  out.proj = in.proj.to(device);
+  out.depth_min = in.depth_min.to(device);
+  out.depth_max = in.depth_max.to(device);
+  return out;
+}
+
 // Median over `repeats` timed forwards of `net` (after `warmup` untimed ones); the last output.
-// Logs the stage times (wall / process CPU seconds) of every run.
+// Logs the stage times (wall / process CPU seconds) of every run. On CUDA each timed forward is
+// synchronised before and after (stage timers off), bf16 runs under CUDA autocast, and *gpu_peak
+// receives the allocator's peaks over the timed runs.
 mvs::IGEVMVSOutput TimeRuns(mvs::IGEVMVS& net, const Input& in, int warmup, int repeats, std::vector<double>* times,
-                            const std::string& label) {
+                            const std::string& label, const torch::Device& device, bool cuda_bf16,
+                            GpuPeak* gpu_peak) {
+  CudaBf16Autocast autocast(cuda_bf16 && device.is_cuda());
   for (int i = 0; i < warmup; ++i) net->forward(in.images, in.proj, in.depth_min, in.depth_max);
   mvs::IGEVMVSOutput out;
+  if (device.is_cuda()) {
+    net->set_timing(false);
+    Sync(device);
+    ResetGpuPeak(device);
+    for (int r = 0; r < repeats; ++r) {
+      Sync(device);
+      Timer timer;
+      out = net->forward(in.images, in.proj, in.depth_min, in.depth_max);
+      Sync(device);
+      times->push_back(timer.ElapsedSeconds());
+      LOG_INFO << label << " run " << r + 1 << ": total " << times->back() << " s (synchronised)";
+    }
+    *gpu_peak = ReadGpuPeak(device);
+    net->set_timing(true);
+    return out;
+  }
   for (int r = 0; r < repeats; ++r) {
     out = net->forward(in.images, in.proj, in.depth_min, in.depth_max);
     const mvs::IGEVMVSTimings& t = net->timings();
@@ -184,9 +330,23 @@ int main(int argc, char** argv) {
                  "Compare adaptive iterations (stop when the mean |update| < T depth samples) with the full count")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--adaptive-min", adaptive_min, "--adaptive: iterations always run")->check(CLI::Range(1, 1000));
+  std::string device_name = "cpu";
+  bool no_tf32 = false, cudnn_benchmark = false;
+  app.add_option("--device", device_name, "cpu, cuda or cuda:N (a CUDA LibTorch; synchronised timing, peak GPU memory)");
+  app.add_flag("--no-tf32", no_tf32, "CUDA: no TF32 in cuDNN convolutions and cuBLAS matmuls (LibTorch's default allows it in cuDNN)");
+  app.add_flag("--cudnn-benchmark", cudnn_benchmark, "CUDA: let cuDNN time its algorithms per shape (cudnn.benchmark)");
   CLI11_PARSE(app, argc, argv);
   return igev::apps::RunReportingErrors("igev_bench", [&] {
     const std::vector<Size> sizes = ParseSizes(sizes_text);
+    const torch::Device device(core::CheckDeviceName(device_name));
+    const bool cuda = device.is_cuda();
+    if (cuda) {
+      if (no_tf32) {
+        at::globalContext().setAllowTF32CuDNN(false);
+        at::globalContext().setAllowTF32CuBLAS(false);
+      }
+      at::globalContext().setBenchmarkCuDNN(cudnn_benchmark);
+    }
     const int num_threads = core::SetNumThreads(threads);
     nlohmann::json report = nlohmann::json::array();
     if (!system_allocator) core::EnableCachingCpuAllocator();
@@ -219,6 +379,10 @@ int main(int argc, char** argv) {
         for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
       }
     }
+    if (cuda) {
+      net->to(device);
+      if (mode_net) mode_net->to(device);
+    }
     torch::InferenceMode inference;
     // Built after the network so that the random images are those of earlier versions (same seed).
     std::vector<Input> inputs;
@@ -233,22 +397,28 @@ int main(int argc, char** argv) {
       mode_net->set_timing(true);
       const std::string mode = std::string(bf16 ? "bf16" : "fp32") +
                                (adaptive > 0 ? " adaptive " + std::to_string(adaptive) : std::string());
-      LOG_INFO << "bench_mvs: " << num_threads << " threads, mode '" << mode << "' against float32 with " << iters
+      LOG_INFO << "bench_mvs: " << (cuda ? device_name + " (" + CudaSettings().dump() + ")" : std::to_string(num_threads) + " threads")
+               << ", mode '" << mode << "' against float32 with " << iters
                << " iterations, " << (weights.empty() ? "random weights" : "weights " + weights);
       std::ostringstream table;
       table << "| input | mode | iters run | mode s | fp32 s | speed-up | depth max | depth mean | index max (samples) | "
                "index mean (samples) |\n|---|---|---|---|---|---|---|---|---|---|\n";
-      for (const Input& in : inputs) {
+      for (const Input& host_in : inputs) {
+        const Input in = OnDevice(host_in, device);
         std::vector<double> mode_times, ref_times;
-        const mvs::IGEVMVSOutput mode_out = TimeRuns(mode_net, in, warmup, repeats, &mode_times, mode);
-        const mvs::IGEVMVSOutput ref_out = TimeRuns(net, in, warmup, repeats, &ref_times, "fp32");
+        GpuPeak mode_peak, ref_peak;
+        const mvs::IGEVMVSOutput mode_out =
+            TimeRuns(mode_net, in, warmup, repeats, &mode_times, mode, device, bf16, &mode_peak);
+        const mvs::IGEVMVSOutput ref_out = TimeRuns(net, in, warmup, repeats, &ref_times, "fp32", device, false, &ref_peak);
         const torch::Tensor dd = (mode_out.depth - ref_out.depth).abs();
         const double samples = options.num_samples - 1;
         const torch::Tensor di = (mode_out.index - ref_out.index).abs() * samples;
         const double depth_max = dd.max().item<double>(), depth_mean = dd.mean().item<double>();
         const double index_max = di.max().item<double>(), index_mean = di.mean().item<double>();
         char line[512];
-        std::snprintf(line, sizeof(line), "| %s | %s | %d/%d | %.2f | %.2f | %.2f | %.4g | %.4g | %.4g | %.4g |\n",
+        std::snprintf(line, sizeof(line),
+                      cuda ? "| %s | %s | %d/%d | %.4f | %.4f | %.2f | %.4g | %.4g | %.4g | %.4g |\n"
+                           : "| %s | %s | %d/%d | %.2f | %.2f | %.2f | %.4g | %.4g | %.4g | %.4g |\n",
                       in.name.c_str(), mode.c_str(), mode_out.iterations_run, iters, Median(mode_times),
                       Median(ref_times), Median(ref_times) / Median(mode_times), depth_max, depth_mean, index_max,
                       index_mean);
@@ -273,6 +443,18 @@ int main(int argc, char** argv) {
                           {"index_max_abs_diff_samples", index_max},
                           {"index_mean_abs_diff_samples", index_mean},
                           {"weights", weights.empty() ? "random" : weights}});
+        if (cuda) {
+          nlohmann::json& row = report.back();
+          row["device"] = device_name;
+          row["bf16_path"] = bf16 ? "cuda_autocast_whole_forward" : "none";
+          row["mode_peak_gpu_allocated_mib"] = mode_peak.allocated_mib;
+          row["mode_peak_gpu_reserved_mib"] = mode_peak.reserved_mib;
+          row["fp32_peak_gpu_allocated_mib"] = ref_peak.allocated_mib;
+          row["fp32_peak_gpu_reserved_mib"] = ref_peak.reserved_mib;
+          row["cuda"] = CudaSettings();
+          LOG_INFO << in.name << ": peak GPU memory allocated/reserved MiB: mode " << mode_peak.allocated_mib << "/"
+                   << mode_peak.reserved_mib << ", fp32 " << ref_peak.allocated_mib << "/" << ref_peak.reserved_mib;
+        }
       }
       std::cout << table.str() << std::flush;
       if (!json_path.empty()) {
@@ -282,10 +464,20 @@ int main(int argc, char** argv) {
     }
     LOG_INFO << "bench_mvs: " << num_threads << " threads, " << (reference ? "reference" : "optimised")
              << " paths, " << (system_allocator ? "system" : "caching") << " CPU allocator, oneDNN " << (at::hasMKLDNN() ? "available" : "absent");
+    if (cuda) {
+      LOG_INFO << "bench_mvs: on " << device_name << ", " << CudaSettings().dump();
+    }
     std::ostringstream table;
-    table << "| views x H x W | iters | total s | features | cost volume | regularisation | GRU iteration | "
-             "upsampling | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|\n";
-    for (const Input& in : inputs) {
+    if (cuda) {
+      table << "| views x H x W | iters | total s | features* | cost volume* | regularisation* | GRU iteration* | "
+               "upsampling* | peak GPU allocated MiB | peak GPU reserved MiB | peak RSS MiB |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    } else {
+      table << "| views x H x W | iters | total s | features | cost volume | regularisation | GRU iteration | "
+               "upsampling | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|\n";
+    }
+    for (const Input& host_in : inputs) {
+      const Input in = OnDevice(host_in, device);
       const torch::Tensor& images = in.images;
       const torch::Tensor& proj = in.proj;
       const torch::Tensor& depth_min = in.depth_min;
@@ -297,10 +489,30 @@ int main(int argc, char** argv) {
       ResetPeakRss();
       std::vector<double> total, features, cost, reg, iteration, upsample, cpu_total, cpu_features, cpu_cost, cpu_reg,
           cpu_iteration, cpu_upsample;
-      for (int r = 0; r < repeats; ++r) {
+      GpuPeak gpu_peak;
+      if (cuda) {
+        // Timed runs: synchronised around each forward, stage timers off.
+        net->set_timing(false);
+        Sync(device);
+        ResetGpuPeak(device);
+        for (int r = 0; r < repeats; ++r) {
+          Sync(device);
+          Timer timer;
+          net->forward(images, proj, depth_min, depth_max);
+          Sync(device);
+          total.push_back(timer.ElapsedSeconds());
+          LOG_INFO << size.views << "x" << size.height << "x" << size.width << " run " << r + 1 << "/" << repeats
+                   << ": " << total.back() << " s (synchronised)";
+        }
+        gpu_peak = ReadGpuPeak(device);
+        net->set_timing(true);
+      }
+      // On CUDA one more run, with the stage timers on, for the (unsynchronised) stage columns.
+      for (int r = 0; r < (cuda ? 1 : repeats); ++r) {
         net->forward(images, proj, depth_min, depth_max);
+        if (cuda) Sync(device);
         const mvs::IGEVMVSTimings& t = net->timings();
-        total.push_back(t.total);
+        if (!cuda) total.push_back(t.total);
         features.push_back(t.features);
         cost.push_back(t.cost_volume);
         reg.push_back(t.regularisation);
@@ -314,10 +526,37 @@ int main(int argc, char** argv) {
         cpu_iteration.push_back(Median(c.iterations));
         cpu_upsample.push_back(c.upsampling);
         LOG_INFO << size.views << "x" << size.height << "x" << size.width << " run " << r + 1 << "/" << repeats
-                 << ": " << t.total << " s wall, " << c.total << " s CPU";
+                 << ": " << t.total << " s wall, " << c.total << " s CPU" << (cuda ? " (stage timers on)" : "");
       }
       const double peak = ReadStatusMiB("VmHWM");
       char line[512];
+      if (cuda) {
+        std::snprintf(line, sizeof(line), "| %dx%dx%d | %d | %.4f | %.4f | %.4f | %.4f | %.5f | %.4f | %.0f | %.0f | %.0f |\n",
+                      size.views, size.height, size.width, iters, Median(total), Median(features), Median(cost),
+                      Median(reg), Median(iteration), Median(upsample), gpu_peak.allocated_mib, gpu_peak.reserved_mib,
+                      peak);
+        table << line;
+        report.push_back({{"views", size.views},
+                          {"height", size.height},
+                          {"width", size.width},
+                          {"iterations", iters},
+                          {"repeats", repeats},
+                          {"device", device_name},
+                          {"reference_paths", reference},
+                          {"total_s", Median(total)},
+                          {"total_runs_s", total},
+                          {"stage_times_synchronised", false},
+                          {"features_s", Median(features)},
+                          {"cost_volume_s", Median(cost)},
+                          {"regularisation_s", Median(reg)},
+                          {"gru_iteration_s", Median(iteration)},
+                          {"upsampling_s", Median(upsample)},
+                          {"peak_gpu_allocated_mib", gpu_peak.allocated_mib},
+                          {"peak_gpu_reserved_mib", gpu_peak.reserved_mib},
+                          {"peak_rss_mib", peak},
+                          {"cuda", CudaSettings()}});
+        continue;
+      }
       std::snprintf(line, sizeof(line), "| %dx%dx%d | %d | %.2f | %.2f | %.2f | %.2f | %.3f | %.2f | %.0f |\n",
                     size.views, size.height, size.width, iters, Median(total), Median(features), Median(cost),
                     Median(reg), Median(iteration), Median(upsample), peak);
@@ -350,6 +589,11 @@ int main(int argc, char** argv) {
                           {"regularisation", Median(cpu_reg)},
                           {"gru_iteration", Median(cpu_iteration)},
                           {"upsampling", Median(cpu_upsample)}}}});
+    }
+    if (cuda) {
+      table << "\n* stage columns: one extra run with the stage timers on; IGEVMVS's stage laps do not synchronise "
+               "with the GPU, so they show when each stage was queued, not what it cost. total s: median of "
+               "synchronised forwards.\n";
     }
     std::cout << table.str() << std::flush;
     if (!json_path.empty()) {

@@ -3,6 +3,7 @@
 //   bench_stereo [--sizes 960x544,1248x384] [--iters 32,16] [--repeats 3] [--warmup 1]
 //                [--threads 0] [--weights W] [--reference] [--json out.json]
 //                [--case case.pt] [--bf16] [--adaptive T [--adaptive-min 4]]
+//                [--device cpu|cuda|cuda:N [--no-tf32] [--cudnn-benchmark]]
 //
 // For every size × iteration count: median wall time of the whole forward (test mode, inference
 // mode, float32) and of each stage (features, cost volume, aggregation, context, geometry
@@ -20,10 +21,28 @@
 // full-iteration network on the same inputs and weights: median times of both, the iterations
 // the mode ran, and max / mean |difference| of the final disparity in pixels. Random weights and
 // random images make the convergence of --adaptive meaningless: say so when reporting them.
+//
+// --device cuda (a CUDA LibTorch; docs/gpu.md): the network and the pairs on the GPU. Every timed
+// forward is bracketed by torch::cuda::synchronize(), so the median total is the GPU's time; the
+// timed runs run with the stage timers off, and one extra run with them on gives the stage columns
+// (IGEVStereo's stage timer synchronises on CUDA, so these are the stages' GPU times, at the cost of
+// one synchronisation per stage). Peak GPU memory is the CUDA caching allocator's peak of allocated
+// and of reserved bytes over the timed runs (its cache emptied and its peaks reset before each
+// configuration), read through c10/cuda when the build has IGEV_WITH_CUDA (apps/bench_stereo.cmake),
+// else -1. --bf16 on CUDA runs the mode network under CUDA autocast to bfloat16 for the whole
+// forward (IGEVStereoOptions.bf16 is CPU autocast, per stage, and does nothing on CUDA); the
+// authors' mixed_precision is autocast over almost the whole forward too. TF32: LibTorch's defaults
+// (cuDNN convolutions may use TF32, cuBLAS matmuls not) unless --no-tf32. --probe and --profile run
+// on the device too.
 #include <CLI/CLI.hpp>
+#include <ATen/autocast_mode.h>
 #include <nlohmann/json.hpp>
 #include <torch/csrc/autograd/profiler_legacy.h>
+#include <torch/cuda.h>
 #include <torch/torch.h>
+#ifdef IGEV_WITH_CUDA
+#include <c10/cuda/CUDACachingAllocator.h>
+#endif
 
 #include <algorithm>
 #include <ctime>
@@ -54,6 +73,103 @@ using apps::Median;
 using apps::ReadStatusMiB;
 using apps::ResetPeakRss;
 
+// ---- Device helpers (compile against CPU-only LibTorch builds too; the same block is in
+// bench_mvs.cc).
+
+// Waits for the work queued on a CUDA device (nothing on CPU), so that clocks read around it time
+// the work rather than its launch.
+void Sync(const torch::Device& device) {
+  if (device.is_cuda()) torch::cuda::synchronize(device.has_index() ? device.index() : -1);
+}
+
+// Peak GPU memory of the CUDA caching allocator in MiB; -1 where not measured.
+struct GpuPeak {
+  double allocated_mib = -1, reserved_mib = -1;
+};
+
+bool GpuStatsCompiled() {
+#ifdef IGEV_WITH_CUDA
+  return true;
+#else
+  return false;
+#endif
+}
+
+// Empties the allocator's cache and resets its peaks (before a measurement).
+void ResetGpuPeak(const torch::Device& device) {
+#ifdef IGEV_WITH_CUDA
+  if (!device.is_cuda()) return;
+  c10::cuda::CUDACachingAllocator::emptyCache();
+  c10::cuda::CUDACachingAllocator::resetPeakStats(device.has_index() ? device.index() : 0);
+#else
+  (void)device;
+#endif
+}
+
+GpuPeak ReadGpuPeak(const torch::Device& device) {
+  GpuPeak peak;
+#ifdef IGEV_WITH_CUDA
+  if (!device.is_cuda()) return peak;
+  const auto stats = c10::cuda::CUDACachingAllocator::getDeviceStats(device.has_index() ? device.index() : 0);
+  // Index 0 of each StatArray is StatType::AGGREGATE (all pools).
+  peak.allocated_mib = static_cast<double>(stats.allocated_bytes[0].peak) / (1 << 20);
+  peak.reserved_mib = static_cast<double>(stats.reserved_bytes[0].peak) / (1 << 20);
+#else
+  (void)device;
+#endif
+  return peak;
+}
+
+// CUDA autocast to bfloat16 while it exists (does nothing when constructed disabled); restores the
+// previous state and clears autocast's weight-cast cache at the end.
+class CudaBf16Autocast {
+ public:
+  explicit CudaBf16Autocast(bool enabled) : enabled_(enabled) {
+    if (!enabled_) return;
+#if TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 4)
+    previous_enabled_ = at::autocast::is_autocast_enabled(at::kCUDA);
+    previous_dtype_ = at::autocast::get_autocast_dtype(at::kCUDA);
+    at::autocast::set_autocast_dtype(at::kCUDA, at::kBFloat16);
+    at::autocast::set_autocast_enabled(at::kCUDA, true);
+#else
+    previous_enabled_ = at::autocast::is_enabled();
+    previous_dtype_ = at::autocast::get_autocast_gpu_dtype();
+    at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
+    at::autocast::set_enabled(true);
+#endif
+    at::autocast::increment_nesting();
+  }
+  ~CudaBf16Autocast() {
+    if (!enabled_) return;
+#if TORCH_VERSION_MAJOR > 2 || (TORCH_VERSION_MAJOR == 2 && TORCH_VERSION_MINOR >= 4)
+    at::autocast::set_autocast_enabled(at::kCUDA, previous_enabled_);
+    at::autocast::set_autocast_dtype(at::kCUDA, previous_dtype_);
+#else
+    at::autocast::set_enabled(previous_enabled_);
+    at::autocast::set_autocast_gpu_dtype(previous_dtype_);
+#endif
+    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
+  }
+  CudaBf16Autocast(const CudaBf16Autocast&) = delete;
+  CudaBf16Autocast& operator=(const CudaBf16Autocast&) = delete;
+
+ private:
+  bool enabled_;
+  bool previous_enabled_ = false;
+  at::ScalarType previous_dtype_ = at::kHalf;
+};
+
+// The CUDA numerics settings in force, for the report.
+nlohmann::json CudaSettings() {
+  auto& ctx = at::globalContext();
+  return {{"tf32_cudnn", ctx.allowTF32CuDNN()},
+          {"tf32_cublas", ctx.allowTF32CuBLAS()},
+          {"cudnn_benchmark", ctx.benchmarkCuDNN()},
+          {"cudnn_deterministic", ctx.deterministicCuDNN()},
+          {"torch_version", TORCH_VERSION},
+          {"gpu_memory_stats", GpuStatsCompiled()}};
+}
+
 std::vector<std::pair<int, int>> ParseSizes(const std::string& text) {
   std::vector<std::pair<int, int>> sizes;
   std::stringstream s(text);
@@ -77,11 +193,31 @@ std::vector<int> ParseInts(const std::string& text) {
 }
 
 // Median over `repeats` timed forwards (after `warmup` untimed ones); the last output. Logs the
-// stage times (wall / process CPU seconds) of every run.
+// stage times (wall / process CPU seconds) of every run. On CUDA each timed forward is synchronised
+// before and after (stage timers off), bf16 runs under CUDA autocast, and *gpu_peak receives the
+// allocator's peaks over the timed runs.
 stereo::IGEVStereoOutput TimeRuns(stereo::IGEVStereo& net, const torch::Tensor& left, const torch::Tensor& right,
-                                  int warmup, int repeats, std::vector<double>* times, const std::string& label) {
+                                  int warmup, int repeats, std::vector<double>* times, const std::string& label,
+                                  const torch::Device& device, bool cuda_bf16, GpuPeak* gpu_peak) {
+  CudaBf16Autocast autocast(cuda_bf16 && device.is_cuda());
   for (int i = 0; i < warmup; ++i) net->forward(left, right);
   stereo::IGEVStereoOutput out;
+  if (device.is_cuda()) {
+    net->set_timing(false);
+    Sync(device);
+    ResetGpuPeak(device);
+    for (int r = 0; r < repeats; ++r) {
+      Sync(device);
+      Timer timer;
+      out = net->forward(left, right);
+      Sync(device);
+      times->push_back(timer.ElapsedSeconds());
+      LOG_INFO << label << " run " << r + 1 << ": total " << times->back() << " s (synchronised)";
+    }
+    *gpu_peak = ReadGpuPeak(device);
+    net->set_timing(true);
+    return out;
+  }
   for (int r = 0; r < repeats; ++r) {
     out = net->forward(left, right);
     const stereo::IGEVStereoTimings& t = net->timings();
@@ -134,10 +270,24 @@ int main(int argc, char** argv) {
                  "Compare adaptive iterations (stop when the mean |update| < T px) with the full count")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--adaptive-min", adaptive_min, "--adaptive: iterations always run")->check(CLI::Range(1, 1000));
+  std::string device_name = "cpu";
+  bool no_tf32 = false, cudnn_benchmark = false;
+  app.add_option("--device", device_name, "cpu, cuda or cuda:N (a CUDA LibTorch; synchronised timing, peak GPU memory)");
+  app.add_flag("--no-tf32", no_tf32, "CUDA: no TF32 in cuDNN convolutions and cuBLAS matmuls (LibTorch's default allows it in cuDNN)");
+  app.add_flag("--cudnn-benchmark", cudnn_benchmark, "CUDA: let cuDNN time its algorithms per shape (cudnn.benchmark)");
   CLI11_PARSE(app, argc, argv);
   return igev::apps::RunReportingErrors("igev_bench_stereo", [&] {
     const auto sizes = ParseSizes(sizes_text);
     const std::vector<int> iters_list = ParseInts(iters_text);
+    const torch::Device device(core::CheckDeviceName(device_name));
+    const bool cuda = device.is_cuda();
+    if (cuda) {
+      if (no_tf32) {
+        at::globalContext().setAllowTF32CuDNN(false);
+        at::globalContext().setAllowTF32CuBLAS(false);
+      }
+      at::globalContext().setBenchmarkCuDNN(cudnn_benchmark);
+    }
     const int num_threads = core::SetNumThreads(threads);
     if (!system_allocator) core::EnableCachingCpuAllocator();
     torch::manual_seed(0);
@@ -170,6 +320,10 @@ int main(int argc, char** argv) {
         for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
       }
     }
+    if (cuda) {
+      net->to(device);
+      if (mode_net) mode_net->to(device);
+    }
     torch::InferenceMode inference;
     // The pairs: random images of the sizes (built here, after the network, as before), or the case's.
     struct Pair {
@@ -196,24 +350,30 @@ int main(int argc, char** argv) {
       mode_net->set_timing(true);
       const std::string mode = std::string(bf16 ? "bf16" : "fp32") +
                                (adaptive > 0 ? " adaptive " + std::to_string(adaptive) : std::string());
-      LOG_INFO << "bench_stereo: " << num_threads << " threads, mode '" << mode << "' against float32, "
-               << (weights.empty() ? "random weights" : "weights " + weights);
+      LOG_INFO << "bench_stereo: " << (cuda ? device_name + " (" + CudaSettings().dump() + ")" : std::to_string(num_threads) + " threads")
+               << ", mode '" << mode << "' against float32, " << (weights.empty() ? "random weights" : "weights " + weights);
       std::ostringstream modes;
       modes << "| input | mode | iters run | mode s | fp32 s | speed-up | disparity max px | disparity mean px |\n"
                "|---|---|---|---|---|---|---|---|\n";
       nlohmann::json mode_report = nlohmann::json::array();
       for (const Pair& pair : pairs) {
+        const torch::Tensor pair_left = pair.left.to(device), pair_right = pair.right.to(device);
         for (int iters : iters_list) {
           net->set_iterations(iters);
           mode_net->set_iterations(iters);
           std::vector<double> mode_times, ref_times;
+          GpuPeak mode_peak, ref_peak;
           const stereo::IGEVStereoOutput mode_out =
-              TimeRuns(mode_net, pair.left, pair.right, warmup, repeats, &mode_times, mode);
-          const stereo::IGEVStereoOutput ref_out = TimeRuns(net, pair.left, pair.right, warmup, repeats, &ref_times, "fp32");
+              TimeRuns(mode_net, pair_left, pair_right, warmup, repeats, &mode_times, mode, device, bf16, &mode_peak);
+          const stereo::IGEVStereoOutput ref_out =
+              TimeRuns(net, pair_left, pair_right, warmup, repeats, &ref_times, "fp32", device, false, &ref_peak);
           const torch::Tensor diff = (mode_out.disparity - ref_out.disparity).abs();
           const double max_diff = diff.max().item<double>(), mean_diff = diff.mean().item<double>();
           char line[512];
-          std::snprintf(line, sizeof(line), "| %s | %s | %d/%d | %.2f | %.2f | %.2f | %.4g | %.4g |\n", pair.name.c_str(),
+          std::snprintf(line, sizeof(line),
+                        cuda ? "| %s | %s | %d/%d | %.4f | %.4f | %.2f | %.4g | %.4g |\n"
+                             : "| %s | %s | %d/%d | %.2f | %.2f | %.2f | %.4g | %.4g |\n",
+                        pair.name.c_str(),
                         mode.c_str(), mode_out.iterations_run, iters, Median(mode_times), Median(ref_times),
                         Median(ref_times) / Median(mode_times), max_diff, mean_diff);
           modes << line;
@@ -235,6 +395,19 @@ int main(int argc, char** argv) {
                                  {"disparity_max_abs_diff_px", max_diff},
                                  {"disparity_mean_abs_diff_px", mean_diff},
                                  {"weights", weights.empty() ? "random" : weights}});
+          if (cuda) {
+            nlohmann::json& row = mode_report.back();
+            row["device"] = device_name;
+            row["bf16_path"] = bf16 ? "cuda_autocast_whole_forward" : "none";
+            row["mode_peak_gpu_allocated_mib"] = mode_peak.allocated_mib;
+            row["mode_peak_gpu_reserved_mib"] = mode_peak.reserved_mib;
+            row["fp32_peak_gpu_allocated_mib"] = ref_peak.allocated_mib;
+            row["fp32_peak_gpu_reserved_mib"] = ref_peak.reserved_mib;
+            row["cuda"] = CudaSettings();
+            LOG_INFO << pair.name << " iters " << iters << ": peak GPU memory allocated/reserved MiB: mode "
+                     << mode_peak.allocated_mib << "/" << mode_peak.reserved_mib << ", fp32 " << ref_peak.allocated_mib
+                     << "/" << ref_peak.reserved_mib;
+          }
         }
       }
       std::cout << modes.str() << std::flush;
@@ -244,15 +417,17 @@ int main(int argc, char** argv) {
       return EXIT_SUCCESS;
     }
     if (probe) {
-      const torch::Tensor x = torch::randn({1, 256, 136, 240}).contiguous(torch::MemoryFormat::ChannelsLast);
-      const torch::Tensor wt = torch::randn({384, 256, 3, 3}).contiguous(torch::MemoryFormat::ChannelsLast);
+      const torch::Tensor x = torch::randn({1, 256, 136, 240}).contiguous(torch::MemoryFormat::ChannelsLast).to(device);
+      const torch::Tensor wt = torch::randn({384, 256, 3, 3}).contiguous(torch::MemoryFormat::ChannelsLast).to(device);
       const double gflop = 2.0 * 136 * 240 * 384 * 256 * 9 / 1e9;
       torch::nn::functional::conv2d(x, wt, torch::nn::functional::Conv2dFuncOptions().padding(1));
       std::vector<double> wall, cpu;
       for (int i = 0; i < 5; ++i) {
+        Sync(device);
         Timer t;
         const double c0 = static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
         torch::nn::functional::conv2d(x, wt, torch::nn::functional::Conv2dFuncOptions().padding(1));
+        Sync(device);
         wall.push_back(t.ElapsedSeconds());
         cpu.push_back(static_cast<double>(std::clock()) / CLOCKS_PER_SEC - c0);
       }
@@ -262,17 +437,28 @@ int main(int argc, char** argv) {
     LOG_INFO << "bench_stereo: " << num_threads << " threads, " << (reference ? "reference" : "optimised")
              << " paths, oneDNN " << (at::hasMKLDNN() ? "available" : "absent") << ", "
              << (system_allocator ? "system" : "caching") << " CPU allocator";
+    if (cuda) {
+      LOG_INFO << "bench_stereo: on " << device_name << ", " << CudaSettings().dump();
+    }
     nlohmann::json report = nlohmann::json::array();
     std::ostringstream table;
-    table << "| size (WxH) | iters | total s | CPU s / threads | features | cost vol | aggregation | context | geo vol | "
-             "lookup/it | update/it | upsample | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    if (cuda) {
+      table << "| size (WxH) | iters | total s | features* | cost vol* | aggregation* | context* | geo vol* | "
+               "lookup/it* | update/it* | upsample* | peak GPU allocated MiB | peak GPU reserved MiB | peak RSS MiB |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    } else {
+      table << "| size (WxH) | iters | total s | CPU s / threads | features | cost vol | aggregation | context | geo vol | "
+               "lookup/it | update/it | upsample | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    }
     if (pairs.empty()) {
       for (const auto& [w, h] : sizes) pairs.push_back({std::to_string(w) + "x" + std::to_string(h), w, h, {}, {}});
     }
     for (const Pair& pair : pairs) {
       // Random pairs are drawn here, in the loop, as before (the same numbers for the same seed).
-      const torch::Tensor left = pair.left.defined() ? pair.left : torch::rand({1, 3, pair.height, pair.width}) * 255;
-      const torch::Tensor right = pair.right.defined() ? pair.right : torch::roll(left, {-8}, {3});
+      const torch::Tensor host_left =
+          pair.left.defined() ? pair.left : torch::rand({1, 3, pair.height, pair.width}) * 255;
+      const torch::Tensor host_right = pair.right.defined() ? pair.right : torch::roll(host_left, {-8}, {3});
+      const torch::Tensor left = host_left.to(device), right = host_right.to(device);
       const int w = static_cast<int>(left.size(3)), h = static_cast<int>(left.size(2));
       for (int i = 0; i < warmup; ++i) {
         net->set_iterations(1);
@@ -289,10 +475,29 @@ int main(int argc, char** argv) {
           ResetPeakRss();
         }
         std::vector<double> total, cpu_total, features, cost, agg, context, geo, lookup, update, upsample;
-        for (int r = 0; r < repeats; ++r) {
+        GpuPeak gpu_peak;
+        if (cuda) {
+          // Timed runs: synchronised around each forward, stage timers off.
+          net->set_timing(false);
+          Sync(device);
+          ResetGpuPeak(device);
+          for (int r = 0; r < repeats; ++r) {
+            Sync(device);
+            Timer timer;
+            net->forward(left, right);
+            Sync(device);
+            total.push_back(timer.ElapsedSeconds());
+            LOG_INFO << w << "x" << h << " iters " << iters << " run " << r + 1 << "/" << repeats << ": "
+                     << total.back() << " s (synchronised)";
+          }
+          gpu_peak = ReadGpuPeak(device);
+          net->set_timing(true);
+        }
+        // On CUDA one more run, with the (synchronising) stage timers on, for the stage columns.
+        for (int r = 0; r < (cuda ? 1 : repeats); ++r) {
           net->forward(left, right);
           const stereo::IGEVStereoTimings& t = net->timings();
-          total.push_back(t.total);
+          if (!cuda) total.push_back(t.total);
           cpu_total.push_back(net->cpu_timings().total / num_threads);
           features.push_back(t.features);
           cost.push_back(t.cost_volume);
@@ -311,6 +516,36 @@ int main(int argc, char** argv) {
         }
         const double peak = ReadStatusMiB("VmHWM");
         char line[512];
+        if (cuda) {
+          std::snprintf(line, sizeof(line),
+                        "| %dx%d | %d | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.5f | %.5f | %.4f | %.0f | %.0f | %.0f |\n",
+                        w, h, iters, Median(total), Median(features), Median(cost), Median(agg), Median(context),
+                        Median(geo), Median(lookup) / iters, Median(update) / iters, Median(upsample),
+                        gpu_peak.allocated_mib, gpu_peak.reserved_mib, peak);
+          table << line;
+          report.push_back({{"width", w},
+                            {"height", h},
+                            {"iterations", iters},
+                            {"repeats", repeats},
+                            {"device", device_name},
+                            {"reference_paths", reference},
+                            {"total_s", Median(total)},
+                            {"total_runs_s", total},
+                            {"stage_times_synchronised", true},
+                            {"features_s", Median(features)},
+                            {"cost_volume_s", Median(cost)},
+                            {"aggregation_s", Median(agg)},
+                            {"context_s", Median(context)},
+                            {"geo_volume_s", Median(geo)},
+                            {"lookup_s", Median(lookup)},
+                            {"update_s", Median(update)},
+                            {"upsample_s", Median(upsample)},
+                            {"peak_gpu_allocated_mib", gpu_peak.allocated_mib},
+                            {"peak_gpu_reserved_mib", gpu_peak.reserved_mib},
+                            {"peak_rss_mib", peak},
+                            {"cuda", CudaSettings()}});
+          continue;
+        }
         std::snprintf(line, sizeof(line),
                       "| %dx%d | %d | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.4f | %.3f | %.2f | %.0f |\n", w, h,
                       iters, Median(total), Median(cpu_total), Median(features), Median(cost), Median(agg), Median(context),
@@ -336,6 +571,10 @@ int main(int argc, char** argv) {
                           {"upsample_s", Median(upsample)},
                           {"peak_rss_mib", peak}});
       }
+    }
+    if (cuda) {
+      table << "\n* stage columns: one extra run with the stage timers on (each stage synchronised with the GPU). "
+               "total s: median of synchronised forwards with the timers off.\n";
     }
     std::cout << table.str() << std::flush;
     if (!json_path.empty()) {

@@ -16,6 +16,7 @@
 #include "eval/dtu_eval_run.h"
 #include "io/base/check.h"
 #include "io/base/logging.h"
+#include "report/report.h"
 
 int main(int argc, char** argv) {
   igev::eval::DtuEvalRunOptions options;
@@ -61,6 +62,16 @@ int main(int argc, char** argv) {
     options.write_error_clouds = !no_clouds;
     const igev::eval::DtuEvalReport report = igev::eval::RunDtuEval(options);
     std::cout << igev::eval::DtuReportMarkdown(report);
+    if (!options.out_dir.empty()) {
+      // report.html beside the tables (sortable, with the error clouds); a view of them, so a failure warns.
+      try {
+        igev::report::EvalReportOptions page;
+        page.dir = options.out_dir;
+        igev::report::WriteDtuEvalReport(page);
+      } catch (const igev::Error& e) {
+        LOG_WARNING << "no report.html: " << e.what();
+      }
+    }
     if (report.num_failed > 0) {
       LOG_ERROR << report.num_failed << " of " << report.scans.size() << " scans failed (see the table)";
       return 2;

@@ -22,12 +22,14 @@
 #include "eval/multiview_eval.h"
 #include "eval/sgbm.h"
 #include "io/base/check.h"
+#include "io/checkpoint/torch_archive.h"
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
 #include "io/depth_io.h"
 #include "mvs/pipeline/depth_estimator.h"
 #include "mvs/pipeline/depth_outputs.h"
 #include "mvs/pipeline/mvs_scene.h"
+#include "report/report.h"
 
 namespace {
 
@@ -48,6 +50,7 @@ class IgevMvsMethod : public eval::MultiViewMethod {
       s << options_.width << "x" << options_.height;
     } else {
       s << "longer side <= " << options_.max_image_size;
+      if (options_.input_scale != 1.0) s << " times " << options_.input_scale;
     }
     s << ", sources nearest first";
     return s.str();
@@ -125,6 +128,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-image-size", depth.max_image_size, "IGEV-MVS: longer side of the working size");
   app.add_option("--width", depth.width, "IGEV-MVS: explicit working width (multiple of 32)");
   app.add_option("--height", depth.height, "IGEV-MVS: explicit working height (multiple of 32)");
+  depth.input_scale = 0;  // the checkpoint's recommendation unless given
+  app.add_option("--scale", depth.input_scale,
+                 "IGEV-MVS: working size times this (default: the checkpoint's recommendation, else 1)")
+      ->check(CLI::Range(0.01, 4.0));
   app.add_option("--stereo-weights", stereo_weights, "IGEV-Stereo checkpoint (default: the shipped model)");
   app.add_option("--stereo-scale", stereo_scale,
                  "IGEV-Stereo on the pair resized by this factor (default: the checkpoint's recommendation, else 1)")
@@ -142,6 +149,7 @@ int main(int argc, char** argv) {
       if (m == "mvs") {
         if (depth.weights.empty()) depth.weights = apps::DefaultModelPath("igev_mvs");
         if (depth.weights.empty()) throw Error("no --weights given and no shipped IGEV-MVS model in " + apps::DefaultModelDir());
+        if (depth.input_scale <= 0) depth.input_scale = ckpt::RecommendedInputScale(depth.weights);
         owned.push_back(std::make_unique<IgevMvsMethod>(depth));
       } else if (m == "sgbm") {
         stereo_methods.push_back(std::make_unique<eval::SgbmStereoMethod>(sgbm, eval::StereoDataset::kMiddlebury2001));
@@ -153,7 +161,7 @@ int main(int argc, char** argv) {
         }
         stereo_options.iterations = depth.iterations;
         stereo_options.num_threads = depth.num_threads;
-        stereo_options.input_scale = stereo_scale > 0 ? stereo_scale : stereo::RecommendedInputScale(stereo_options.weights);
+        stereo_options.input_scale = stereo_scale > 0 ? stereo_scale : ckpt::RecommendedInputScale(stereo_options.weights);
         stereo_methods.push_back(std::make_unique<apps::IgevStereoMethod>(stereo_options));
         owned.push_back(std::make_unique<eval::NearestPairMethod>(stereo_methods.back().get(), "igev-stereo"));
       } else {
@@ -164,7 +172,15 @@ int main(int argc, char** argv) {
     for (auto& m : owned) methods.push_back(m.get());
     const eval::MultiViewEvalReport report = eval::RunMultiViewEval(options, methods);
     std::cout << eval::MultiViewReportMarkdown(report);
-    LOG_INFO << "Tables and maps written to " << options.out_dir;
+    // report.html beside the tables (sortable, with the error maps); a view of them, so a failure warns.
+    try {
+      igev::report::EvalReportOptions page;
+      page.dir = options.out_dir;
+      igev::report::WriteMvsEvalReport(page);
+    } catch (const Error& e) {
+      LOG_WARNING << "no report.html: " << e.what();
+    }
+    LOG_INFO << "Tables, maps and report.html written to " << options.out_dir;
     if (report.num_failed > 0) {
       LOG_ERROR << report.num_failed << " (set, method) evaluations failed (see the tables)";
       return 2;

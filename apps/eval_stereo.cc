@@ -18,7 +18,9 @@
 #include "apps/app_util.h"
 #include "eval/stereo_metrics_run.h"
 #include "io/base/check.h"
+#include "io/checkpoint/torch_archive.h"
 #include "io/base/logging.h"
+#include "report/report.h"
 
 #ifdef IGEV_HAVE_STEREO_MATCHER
 #include "apps/igev_stereo_method.h"
@@ -110,7 +112,7 @@ int main(int argc, char** argv) {
       igev_options.device = device;
       igev_options.num_threads = threads;
       igev_options.input_scale =
-          igev_scale > 0 ? igev_scale : stereo::RecommendedInputScale(igev_options.weights);
+          igev_scale > 0 ? igev_scale : ckpt::RecommendedInputScale(igev_options.weights);
       igev_options.max_disp = igev_max_disp;
       owned.push_back(std::make_unique<apps::IgevStereoMethod>(igev_options));
 #else
@@ -122,7 +124,15 @@ int main(int argc, char** argv) {
     const eval::StereoEvalReport report = eval::RunStereoEval(options, methods);
     std::cout << eval::StereoReportMarkdown(report);
     if (!options.out_dir.empty()) {
-      LOG_INFO << "Tables and maps written to " << options.out_dir;
+      // report.html beside the tables (sortable, with the error maps); a view of them, so a failure warns.
+      try {
+        igev::report::EvalReportOptions page;
+        page.dir = options.out_dir;
+        igev::report::WriteStereoEvalReport(page);
+      } catch (const Error& e) {
+        LOG_WARNING << "no report.html: " << e.what();
+      }
+      LOG_INFO << "Tables, maps and report.html written to " << options.out_dir;
     }
     if (report.num_failed > 0) {
       LOG_ERROR << report.num_failed << " (pair, method) evaluations failed (see the tables)";

@@ -4,6 +4,7 @@
 //   igev_mvs depth --dtu SCAN [--out DIR] [--weights W] ...       the authors' DTU test layout
 //   igev_mvs fuse  --workspace WS | --dtu SCAN [--out DIR] ...    fuse the depth maps of `depth`
 //   igev_mvs run   --images DIR --workspace WS [...]              images -> COLMAP -> depth -> fusion -> mesh
+//   igev_mvs report --workspace WS [--aligned DIR]                 WS/report.html (run writes it too)
 #include <CLI/CLI.hpp>
 
 #include <cstdlib>
@@ -16,6 +17,7 @@
 #include "fusion/fusion.h"
 #include "fusion/meshing.h"
 #include "io/base/check.h"
+#include "io/checkpoint/torch_archive.h"
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
 #include "io/base/progress.h"
@@ -23,6 +25,9 @@
 #include "mvs/pipeline/depth_estimator.h"
 #include "mvs/pipeline/fusion_bridge.h"
 #include "mvs/pipeline/mvs_scene.h"
+#include "report/html.h"
+#include "report/report.h"
+#include "report/report_flags.h"
 
 namespace {
 
@@ -52,6 +57,11 @@ void AddDepthOptions(CLI::App* cmd, mvs::DepthEstimatorOptions& depth) {
   cmd->add_option("--max-image-size", depth.max_image_size, "Longer side of the working size (multiple of 32)");
   cmd->add_option("--width", depth.width, "Explicit working width (rounded to a multiple of 32)");
   cmd->add_option("--height", depth.height, "Explicit working height (rounded to a multiple of 32)");
+  depth.input_scale = 0;  // until ResolveWeights: the checkpoint's recommendation unless given
+  cmd->add_option("--scale", depth.input_scale,
+                  "Run the network on the working size (under --max-image-size) times this (default: the "
+                  "checkpoint's recommendation, else 1; above 1 enlarges small images)")
+      ->check(CLI::Range(0.01, 4.0));
   cmd->add_option("--device", depth.device, "cpu | cuda | cuda:N");
   cmd->add_option("--threads", depth.num_threads, "CPU threads (0: all cores)");
   cmd->add_flag("--overwrite", depth.overwrite, "Recompute views whose depth maps exist");
@@ -92,14 +102,23 @@ std::string OutDir(const Inputs& in) {
   return in.dtu.empty() ? in.workspace : JoinPath(in.dtu, "igev");
 }
 
+// The default model when no --weights is given, and the checkpoint's recommended working-size
+// scale when no --scale is given.
 void ResolveWeights(mvs::DepthEstimatorOptions& depth) {
-  if (!depth.weights.empty()) return;
-  depth.weights = apps::DefaultModelPath("igev_mvs");
   if (depth.weights.empty()) {
-    throw Error("no --weights given and no shipped default IGEV-MVS model found (looked in " +
-                apps::DefaultModelDir() + "); pass --weights <checkpoint>");
+    depth.weights = apps::DefaultModelPath("igev_mvs");
+    if (depth.weights.empty()) {
+      throw Error("no --weights given and no shipped default IGEV-MVS model found (looked in " +
+                  apps::DefaultModelDir() + "); pass --weights <checkpoint>");
+    }
+    LOG_INFO << "Using the default model " << depth.weights;
   }
-  LOG_INFO << "Using the default model " << depth.weights;
+  if (depth.input_scale <= 0) {
+    depth.input_scale = ckpt::RecommendedInputScale(depth.weights);
+    if (depth.input_scale != 1.0) {
+      LOG_INFO << "Working size x " << depth.input_scale << ", as the checkpoint recommends (--scale 1: faster)";
+    }
+  }
 }
 
 int ReportDepthResults(const std::vector<mvs::ViewDepthResult>& results) {
@@ -134,6 +153,7 @@ int main(int argc, char** argv) {
   FusionFlags fusion_flags;
   std::string images_dir;
   bool no_mesh = false;
+  report::WorkspaceReportOptions report_options;
 
   CLI::App* depth = app.add_subcommand("depth", "Depth maps for every view of a COLMAP workspace or a DTU scan");
   auto* ws_opt = depth->add_option("--workspace", in.workspace, "COLMAP workspace: images/ + sparse/ (undistorted)");
@@ -166,6 +186,12 @@ int main(int argc, char** argv) {
   AddSceneOptions(run, scene_options);
   AddDepthOptions(run, depth_options);
   AddFusionOptions(run, fusion_flags, fusion_options);
+  report::AddWorkspaceReportFlags(run, &report_options, /*with_aligned=*/false);
+
+  CLI::App* report_cmd = app.add_subcommand(
+      "report", "Write WS/report.html (3-D view, gallery, figures) for an existing workspace; `run` writes it too");
+  report_cmd->add_option("--workspace", in.workspace, "Workspace of `igev_mvs run`")->required();
+  report::AddWorkspaceReportFlags(report_cmd, &report_options);
 
   CLI11_PARSE(app, argc, argv);
   return igev::apps::RunReportingErrors("igev_mvs", [&] {
@@ -185,27 +211,56 @@ int main(int argc, char** argv) {
       Fuse(scene, OutDir(in), fusion_flags, in.dtu.empty(), fusion_options);
       return EXIT_SUCCESS;
     }
+    if (report_cmd->parsed()) {
+      report_options.workspace = in.workspace;
+      const report::ReportResult r = report::WriteWorkspaceReport(report_options);
+      LOG_INFO << "Open " << r.html_path << " in a browser (" << report::FormatBytes(r.total_bytes) << ")";
+      return EXIT_SUCCESS;
+    }
     if (run->parsed()) {
       Timer total;
+      // Each stage's wall time, for the report (logs/run_times.json).
+      std::vector<std::pair<std::string, double>> stage_times;
+      Timer stage;
+      const auto stage_done = [&](const std::string& name) {
+        stage_times.push_back({name, stage.ElapsedSeconds()});
+        stage.Restart();
+      };
       ResolveWeights(depth_options);
       LogHeading("1/4 COLMAP sparse reconstruction");
       mvs::RunColmapSparse(images_dir, in.workspace, colmap_options);
+      stage_done("COLMAP sparse reconstruction");
       LogHeading("2/4 IGEV-MVS depth maps");
       const mvs::MvsScene scene = mvs::LoadColmapScene(in.workspace, scene_options);
       ReportDepthResults(mvs::RunDepthEstimation(scene, in.workspace, depth_options));
+      stage_done("IGEV-MVS depth maps");
       LogHeading("3/4 Fusion");
       Fuse(scene, in.workspace, fusion_flags, /*real_scene=*/true, fusion_options);
+      stage_done("fusion");
       const std::string fused = JoinPath(in.workspace, "fused.ply");
       if (!no_mesh) {
         LogHeading("4/4 Poisson mesh");
         const auto stats = fusion::RunMeshing(fused, JoinPath(in.workspace, "meshed-poisson.ply"),
                                               JoinPath(in.workspace, "meshed-poisson.obj"), mesh_options);
         LOG_INFO << "mesh: " << stats.vertices << " vertices, " << stats.triangles << " triangles";
+        stage_done("Poisson mesh");
+      }
+      // The report is a view of the outputs: failing to write it loses nothing else, so it warns.
+      std::string report_path;
+      try {
+        report::RecordRunTimes(in.workspace, stage_times);
+        report_options.workspace = in.workspace;
+        report_path = report::WriteWorkspaceReport(report_options).html_path;
+      } catch (const Error& e) {
+        LOG_WARNING << "no report.html: " << e.what();
       }
       LOG_INFO << "Done in " << FormatDuration(total.ElapsedSeconds()) << ". Outputs in " << in.workspace << ":";
       LOG_INFO << "  sparse/ (COLMAP model), depth_maps/, confidence_maps/, previews/, stereo/ (COLMAP format)";
       LOG_INFO << "  fused.ply" << (no_mesh ? "" : ", meshed-poisson.ply, meshed-poisson.obj")
                << ", depth_summary.json, fusion_summary.json";
+      if (!report_path.empty()) {
+        LOG_INFO << "  report.html: open it in a browser (" << report_path << ")";
+      }
       return EXIT_SUCCESS;
     }
     return EXIT_SUCCESS;

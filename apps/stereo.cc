@@ -14,9 +14,9 @@
 
 #include "apps/app_util.h"
 #include "io/base/check.h"
+#include "io/checkpoint/torch_archive.h"
 #include "io/base/logging.h"
 #include "io/base/progress.h"
-#include "stereo/stereo_matcher.h"
 #include "stereo/stereo_runner.h"
 
 int main(int argc, char** argv) {
@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
       LOG_INFO << "Using the default model " << options.matcher.weights;
     }
     // Without --scale, the checkpoint's recommended input scale (the shipped model's: 2).
-    options.matcher.input_scale = scale > 0 ? scale : stereo::RecommendedInputScale(options.matcher.weights);
+    options.matcher.input_scale = scale > 0 ? scale : ckpt::RecommendedInputScale(options.matcher.weights);
     if (scale <= 0 && options.matcher.input_scale != 1.0) {
       LOG_INFO << "Input scale " << options.matcher.input_scale << ", as the checkpoint recommends (--scale 1: the "
                << "input size, faster)";

@@ -1,7 +1,7 @@
 # igev_stereo: rectified pairs -> disparity PFM / 16-bit PNG / colour PNG, depth and point clouds.
 if(TARGET igev_stereo_matcher)
   igev_add_executable(NAME igev_stereo SRCS stereo.cc
-    LINK_LIBS igev_stereo_matcher igev_app_common)
+    LINK_LIBS igev_stereo_matcher igev_checkpoint igev_app_common)
   if(TESTS_ENABLED)
     # A scale outside [0.01, 4]: refused by the flag parser, naming the flag, before anything is written.
     add_test(NAME apps/stereo_bad_scale_test

@@ -49,6 +49,10 @@ if [ -f "$OUT/aligned/fused_aligned.ply" ]; then
     --threshold 0.01,0.02,0.05 --resolution 0.005 --out "$OUT/aligned" \
     || echo "run_demo: WARNING: the cloud evaluation failed (see above)"
 fi
+# The report page again, now with the alignment and the cloud evaluation (igev_mvs run wrote it
+# without them): the cloud in its error colours, the tables.
+"$BIN/igev_mvs" report --workspace "$OUT/workspace" --aligned "$OUT/aligned" \
+  || echo "run_demo: WARNING: the report page could not be written (see above)"
 
 echo
 echo "run_demo: done. Outputs:"
@@ -60,3 +64,4 @@ echo "  $OUT/workspace/meshed-poisson.ply  mesh (also .obj)"
 echo "  $OUT/aligned/                    the cloud in the ground-truth frame, alignment report and"
 echo "                                   cloud_eval.md/.json (precision, recall, F-score against the truth),"
 echo "                                   pred_error.ply / gt_error.ply (white to red at 0.05 scene units)"
+echo "  $OUT/workspace/report.html       open it in a browser: the cloud, mesh, cameras, every view and figure"

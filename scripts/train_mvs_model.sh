@@ -5,24 +5,30 @@
 #
 #   scripts/train_mvs_model.sh WORK [extra igev_train arguments]
 #
-# The shipped model is two runs (model card):
+# The shipped model is three runs (model card), each from the float16 export of the one before:
 #   STAGE=1 scripts/train_mvs_model.sh W     # 2,000 steps from scratch, 3 views
 #   STAGE=2 scripts/train_mvs_model.sh W     # 1,200 steps from stage 1, 5 views
-# Stage 2 started from the float16 export of stage 1's last checkpoint, shipped before it (commit
-# e0e3cb5); without INIT, STAGE=2 takes that file from the git history into WORK.
+#   STAGE=3 scripts/train_mvs_model.sh W     # 1,000 steps from stage 2, rows of cameras, stereo layers
+#   build/bin/igev_train export --in W/run_stage3/checkpoints/step_0001000.ckpt --out data/models/igev_mvs.ckpt --fp16
+# Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5), and
+# STAGE=3 stage 2's (commit 85c6cd7).
 # Stage 1 ran before this script existed and its render seed was not recorded: STAGE=1 renders
 # 60 scans of seed 0 with the settings it had (320x256, 16 views, 3 lights, 0-2 backdrop walls), so
 # it reproduces the recipe, not the bytes. Stage 2 trains on 100 new scans (seed 2027) that have
 # 3 or 4 backdrop walls (--min-walls 3), so most views see a background behind the objects, as real
 # photos do, with 5 views (the authors' and the pipeline's setting) instead of 3.
-# The runs validate on 4 held-out scans with walls (seed 12346); the model card also evaluates on 4
-# open ones (seed 12345). Neither is trained on.
+# Stage 3 trains on 200 new walled scans (seed 2050), 126 of them seen from a row of cameras along a
+# line (--linear-rigs 0.6: 2-24 px a view step, pair files nearest views first), the others from the
+# ring; it copies the matching layers (487 tensors) of the shipped stereo model over stage 2's weights
+# (--warm-start) and widens each sample's depth range by up to half its span (--range-widening 0.5).
+# Stages 1 and 2 validate on 4 held-out scans with walls (seed 12346), stage 3 on 4 held-out rows
+# (seed 12347); the model card also evaluates on 4 open ones (seed 12345). None is trained on.
 #
-# Environment: STAGE (1 or 2, default 2), STEPS (total steps, the one-cycle spans STEPS + 100; default
-# 2000 in stage 1, 1200 in stage 2), INIT (start from these weights with a fresh optimiser; default
-# in stage 2: stage 1's shipped file, see above; ignored once the run has a checkpoint), SEED (training seed,
-# default 666 and 2027), THREADS (default 1; see train_stereo_model.sh on threads and nice), BIN
-# (default build/bin).
+# Environment: STAGE (1, 2 or 3, default 3), STEPS (total steps, the one-cycle spans STEPS + 100;
+# default 2000, 1200 and 1000), INIT (start from these weights with a fresh optimiser; default in
+# stages 2 and 3: the file the stage before shipped, see above; ignored once the run has a checkpoint),
+# SEED (training seed, default 666, 2027 and 2052), THREADS (default 1; the shipped stage 3 ran with 2;
+# see train_stereo_model.sh on threads and nice), BIN (default build/bin).
 # Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_mvs.ckpt --fp16`.
 set -euo pipefail
 WORK=$(realpath -m "${1:?usage: scripts/train_mvs_model.sh WORK [igev_train args]}")
@@ -32,20 +38,30 @@ INIT=${INIT:+$(realpath -m "$INIT")}
 cd "$(dirname "$0")/.."
 BIN=$(realpath -m "${BIN:-build/bin}")
 THREADS=${THREADS:-1}
-STAGE=${STAGE:-2}
+STAGE=${STAGE:-3}
 case "$STAGE" in
   1) STEPS=${STEPS:-2000}; SEED=${SEED:-666}; views=3
      scans=(--num-scenes 60 --seed 0); train_set=mvs_open ;;
   2) STEPS=${STEPS:-1200}; SEED=${SEED:-2027}; views=5
      scans=(--num-scenes 100 --seed 2027 --min-walls 3); train_set=mvs_walls ;;
-  *) echo "train_mvs_model: STAGE must be 1 or 2, not '$STAGE'" >&2; exit 1 ;;
+  3) STEPS=${STEPS:-1000}; SEED=${SEED:-2052}; views=5
+     scans=(--num-scenes 200 --seed 2050 --min-walls 3 --linear-rigs 0.6); train_set=mvs_rows ;;
+  *) echo "train_mvs_model: STAGE must be 1, 2 or 3, not '$STAGE'" >&2; exit 1 ;;
 esac
+val_set=mvs_val_walls
+stage_args=()
+if [ "$STAGE" = 3 ]; then
+  val_set=mvs_val_rows
+  stage_args=(--range-widening 0.5 --warm-start "$(realpath data/models/igev_stereo.ckpt)")
+fi
 mkdir -p "$WORK"
-if [ "$STAGE" = 2 ] && [ -z "$INIT" ]; then
-  INIT=$WORK/mvs_stage1_shipped.ckpt
+if [ "$STAGE" != 1 ] && [ -z "$INIT" ]; then
+  prev=$((STAGE - 1))
+  commit=$([ "$STAGE" = 2 ] && echo e0e3cb5 || echo 85c6cd7)
+  INIT=$WORK/mvs_stage${prev}_shipped.ckpt
   if [ ! -f "$INIT" ]; then
-    git show e0e3cb5:data/models/igev_mvs.ckpt > "$INIT.tmp" ||
-      { echo "train_mvs_model: cannot take stage 1's model from git (commit e0e3cb5); pass INIT" >&2; exit 1; }
+    git show "$commit:data/models/igev_mvs.ckpt" > "$INIT.tmp" ||
+      { echo "train_mvs_model: cannot take stage $prev's model from git (commit $commit); pass INIT" >&2; exit 1; }
     mv "$INIT.tmp" "$INIT"
   fi
 fi
@@ -65,8 +81,9 @@ common=(--kind mvs --width 320 --height 256 --texture-dir "$TEX")
 "$BIN/igev_synth" "${common[@]}" --out "$WORK/$train_set" "${scans[@]}" --lights 3
 "$BIN/igev_synth" "${common[@]}" --out "$WORK/mvs_val_walls" --num-scenes 4 --seed 12346 --min-walls 3 --lights 1
 "$BIN/igev_synth" "${common[@]}" --out "$WORK/mvs_val_open" --num-scenes 4 --seed 12345 --lights 1
+"$BIN/igev_synth" "${common[@]}" --out "$WORK/mvs_val_rows" --num-scenes 4 --seed 12347 --min-walls 3 --linear-rigs 1 --lights 1
 
-"$BIN/igev_train" mvs --data "$WORK/$train_set" --val-data "$WORK/mvs_val_walls" --out "$WORK/run_stage$STAGE" \
+"$BIN/igev_train" mvs --data "$WORK/$train_set" --val-data "$WORK/$val_set" --out "$WORK/run_stage$STAGE" \
   --resume auto --batch 2 --crop 128x160 --views "$views" --iters 8 --val-iters 16 --steps "$STEPS" \
   --checkpoint-every 50 --keep-checkpoints 3 --val-every 300 --val-samples 8 --threads "$THREADS" \
-  --seed "$SEED" --log-every 10 "${start[@]}" "$@"
+  --seed "$SEED" --log-every 10 "${start[@]}" "${stage_args[@]}" "$@"

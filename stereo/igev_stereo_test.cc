@@ -3,6 +3,10 @@
 // ../shared/docs/igev_stereo_state_dict.txt, strict checkpoint loading, every recorded intermediate
 // of case_a within 1e-4·max(1, max|x|), final disparities within 1e-3 px, case_b, padding of sizes
 // that are not multiples of 32, a wrong checkpoint rejected with named keys, and one training step.
+//
+// IGEV_TEST_DEVICE=cuda runs the networks on the GPU (tests/test_device.h: TF32 off, cuDNN
+// deterministic) with the CUDA tolerances below, and the shipped model on the GPU against the same
+// model on the CPU (ShippedModelOnTestDeviceMatchesCpu). CPU runs are unchanged.
 #include <ATen/autocast_mode.h>
 #include <torch/torch.h>
 
@@ -17,11 +21,13 @@
 #include <vector>
 
 #include "io/base/check.h"
+#include "io/base/file_util.h"
 #include "stereo/core/module_util.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
 #include "stereo/core/winograd_conv.h"
 #include "stereo/igev_stereo.h"
+#include "tests/test_device.h"
 #include "tests/testing.h"
 
 namespace igev::stereo {
@@ -29,13 +35,32 @@ namespace {
 
 using TensorMap = std::map<std::string, torch::Tensor>;
 namespace F = torch::nn::functional;
+using testing::DeviceTol;
+using testing::Host;
+using testing::TestOnCpu;
 
-constexpr double kIntermediateTol = 1e-4;  // relative to max(1, max|x|)
-constexpr double kDisparityTol = 1e-3;     // pixels
+// CPU: the parity bounds above. CUDA: 5x. The port's CPU path already differs from the authors' CPU
+// run in summation order (oneDNN against PyTorch's kernels, the Winograd update block) and stays
+// well inside the CPU bounds (the tests print the worst diff/tolerance ratio). On CUDA, with TF32
+// off (test_device.h), every convolution is float32 but cuDNN picks its algorithm by heuristics
+// (implicit GEMM, FFT or Winograd, with per-layer rounding up to ~1e-5 relative instead of ~1e-6),
+// and cuBLAS / the CUDA reductions (softmax, instance norm) add in other orders; through the
+// feature and context networks, the 3-D hourglass and the GRU iterations that stays below 5e-4
+// relative and 5e-3 px, while a wrong operation moves disparities by a tenth of a pixel or more.
+const double kIntermediateTol = DeviceTol(1e-4, 5e-4);  // relative to max(1, max|x|)
+const double kDisparityTol = DeviceTol(1e-3, 5e-3);     // pixels
 
 double MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) {
-  return (a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().max().item<double>();
+  return (Host(a).to(torch::kFloat64) - Host(b).to(torch::kFloat64)).abs().max().item<double>();
 }
+
+// A fixture tensor on the test device (the network moves its inputs itself; the loss terms of the
+// training step need it).
+torch::Tensor Dev(const torch::Tensor& t) { return t.to(testing::TestDevice()); }
+
+// Largest diff/tolerance seen by ExpectClose in this test (printed at its end as the margin).
+double worst_ratio = 0.0;
+std::string worst_name;
 
 std::string ShapeString(const torch::Tensor& t) {
   std::ostringstream s;
@@ -49,6 +74,7 @@ IGEVStereo LoadNet(const std::string& weights, const IGEVStereoOptions& options)
   IGEVStereo net(options);
   core::LoadStateDictStrict(*net, core::LoadCheckpoint(weights, "module."), weights);
   net->eval();
+  if (!TestOnCpu()) net->to(testing::TestDevice());
   return net;
 }
 
@@ -58,12 +84,28 @@ void ExpectClose(const std::string& name, const torch::Tensor& actual, const tor
   ASSERT_EQ(actual.sizes(), expected.sizes()) << name;
   const double scale = relative ? std::max(1.0, expected.abs().max().item<double>()) : 1.0;
   const double diff = MaxAbsDiff(actual, expected);
+  if (diff / (tol * scale) > worst_ratio) {
+    worst_ratio = diff / (tol * scale);
+    worst_name = name;
+  }
   EXPECT_LE(diff, tol * scale) << name << ": max |diff| " << diff << " (tolerance " << tol * scale << ")";
 }
 
 class IGEVStereoParity : public ::testing::Test {
  protected:
-  void SetUp() override { core::SetNumThreads(); }
+  void SetUp() override {
+    IGEV_PREPARE_TEST_DEVICE();
+    core::SetNumThreads();
+    worst_ratio = 0.0;
+    worst_name.clear();
+  }
+  void TearDown() override {
+    if (!worst_name.empty()) {
+      std::cerr << "worst diff/tolerance " << worst_ratio << " at " << worst_name << " on "
+                << testing::TestDeviceName() << "\n";
+      RecordProperty("worst_ratio", std::to_string(worst_ratio) + " " + worst_name);
+    }
+  }
 };
 
 // ---- Structure (no weights needed, only the manifest).
@@ -198,7 +240,7 @@ TEST_F(IGEVStereoParity, CaseBOutputs) {
   ExpectClose("test_mode_out", out.disparity, fx.at("test_mode_out"), kDisparityTol, false);
   // The default path runs the update block on oneDNN's Winograd kernel where the build has it; the
   // direct convolutions give the same numbers to rounding, but not bit for bit (so it did run).
-  if (core::WinogradAvailable()) {
+  if (core::WinogradAvailable() && TestOnCpu()) {
     IGEVStereoOptions direct_options = options;
     direct_options.winograd = false;
     IGEVStereo direct = LoadNet(weights, direct_options);
@@ -222,6 +264,10 @@ constexpr double kBf16MaxTol = 1.0;   // px, max over pixels
 constexpr double kBf16MeanTol = 0.3;  // px, mean over pixels
 
 TEST_F(IGEVStereoParity, Bf16IsCloseToFloat32AndNotANoOp) {
+  if (!TestOnCpu()) {
+    GTEST_SKIP() << "IGEVStereoOptions.bf16 is CPU autocast (per stage) and does nothing on CUDA; igev_bench_stereo "
+                    "--bf16 --device cuda measures CUDA bf16 autocast";
+  }
   IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_stereo/weights.pth");
   IGEV_SHARED_OR_SKIP(case_b, "fixtures/igev_stereo/case_b.pt");
   const TensorMap fx = core::LoadTensorFile(case_b);
@@ -295,7 +341,9 @@ TEST_F(IGEVStereoParity, InternalPaddingEqualsTheDemoPath) {
   auto pad = [](const torch::Tensor& x) { return F::pad(x, F::PadFuncOptions({13, 14, 6, 7}).mode(torch::kReplicate)); };
   const torch::Tensor padded = net->forward(pad(left), pad(right)).disparity;
   ASSERT_EQ(padded.sizes(), (std::vector<int64_t>{1, 1, 96, 256}));
-  EXPECT_LE(MaxAbsDiff(out, padded.narrow(2, 6, 83).narrow(3, 13, 229)), 1e-5);
+  // CUDA: 1e-4 (the same padded numbers reach the network from a cropped view and from a fresh
+  // tensor, in other memory layouts, which can change a kernel's summation order).
+  EXPECT_LE(MaxAbsDiff(out, padded.narrow(2, 6, 83).narrow(3, 13, 229)), DeviceTol(1e-5, 1e-4));
   EXPECT_TRUE(torch::isfinite(out).all().item<bool>());
 }
 
@@ -330,20 +378,21 @@ TEST_F(IGEVStereoParity, TrainingStepMatchesTheReference) {
   ASSERT_EQ(out.disparities.size(), 3u);
   // sequence_loss: valid = (valid >= 0.5) & (|gt| < 192); smooth L1 (β = 1) on the initial
   // disparity + Σ γ'^(N−1−i)·mean L1, γ' = 0.9^(15/(N−1)).
-  const torch::Tensor gt = fx.at("disp_gt");
-  const torch::Tensor valid = ((fx.at("valid") >= 0.5) & (gt.abs().squeeze(1) < 192)).unsqueeze(1);
+  const torch::Tensor gt = Dev(fx.at("disp_gt"));
+  const torch::Tensor valid = ((Dev(fx.at("valid")) >= 0.5) & (gt.abs().squeeze(1) < 192)).unsqueeze(1);
   torch::Tensor loss = F::smooth_l1_loss(out.init_disparity.masked_select(valid), gt.masked_select(valid));
   const int n = static_cast<int>(out.disparities.size());
   const double gamma = std::pow(0.9, 15.0 / (n - 1));
   for (int i = 0; i < n; ++i) {
     loss = loss + std::pow(gamma, n - 1 - i) * (out.disparities[i] - gt).abs().masked_select(valid).mean();
   }
-  EXPECT_NEAR(loss.item<double>(), fx.at("loss").item<double>(), 1e-4 * fx.at("loss").item<double>());
+  // CUDA: 5x, as the parity bounds.
+  EXPECT_NEAR(loss.item<double>(), fx.at("loss").item<double>(), DeviceTol(1e-4, 5e-4) * fx.at("loss").item<double>());
   loss.backward();
   // Aliased parameters once, as PyTorch's model.parameters().
   const double norm = torch::nn::utils::clip_grad_norm_(UniqueParameters(*net), 1.0);
   const double expected_norm = fx.at("grad_norm_before_clip").item<double>();
-  EXPECT_NEAR(norm, expected_norm, 1e-3 * expected_norm);
+  EXPECT_NEAR(norm, expected_norm, DeviceTol(1e-3, 5e-3) * expected_norm);
   // Tolerances. The gradients of the parameters far from the loss, upstream of the train-mode
   // BatchNorms and of the volume lookups (the six below), carry about 1% float32 noise: the same
   // step run here in float32 and in float64 differs by 0.4–0.9% of their max on exactly these
@@ -361,10 +410,11 @@ TEST_F(IGEVStereoParity, TrainingStepMatchesTheReference) {
     const torch::Tensor* p = params.find(param);
     ASSERT_NE(p, nullptr) << name;
     ASSERT_TRUE(p->grad().defined()) << name;
-    const torch::Tensor g = p->grad().to(torch::kFloat64).flatten(), e = expected.to(torch::kFloat64).flatten();
+    const torch::Tensor g = Host(p->grad()).to(torch::kFloat64).flatten(), e = expected.to(torch::kFloat64).flatten();
     const double scale = e.abs().max().item<double>();
     const bool is_noisy = std::find(noisy.begin(), noisy.end(), param) != noisy.end();
-    EXPECT_LE(MaxAbsDiff(g, e), (is_noisy ? 3e-2 : 2e-3) * scale + 1e-9) << name;
+    // CUDA: the quiet gradients' 2e-3 becomes 1e-2 (5x); the noisy ones' 3e-2 is their float32 noise already.
+    EXPECT_LE(MaxAbsDiff(g, e), (is_noisy ? 3e-2 : DeviceTol(2e-3, 1e-2)) * scale + 1e-9) << name;
     const double cosine = (g * e).sum().item<double>() / (g.norm().item<double>() * e.norm().item<double>());
     EXPECT_GE(cosine, 0.999) << name;
     ++checked;
@@ -374,8 +424,70 @@ TEST_F(IGEVStereoParity, TrainingStepMatchesTheReference) {
   const torch::Tensor* mean = buffers.find("cost_agg.conv1.0.bn.running_mean");
   const torch::Tensor* var = buffers.find("cost_agg.conv1.0.bn.running_var");
   ASSERT_TRUE(mean != nullptr && var != nullptr);
-  EXPECT_LE(MaxAbsDiff(*mean, fx.at("running_mean_after.cost_agg.conv1.0.bn")), 1e-4);
-  EXPECT_LE(MaxAbsDiff(*var, fx.at("running_var_after.cost_agg.conv1.0.bn")), 1e-4);
+  EXPECT_LE(MaxAbsDiff(*mean, fx.at("running_mean_after.cost_agg.conv1.0.bn")), kIntermediateTol);
+  EXPECT_LE(MaxAbsDiff(*var, fx.at("running_var_after.cost_agg.conv1.0.bn")), kIntermediateTol);
+}
+
+// ---- The shipped model on the test device.
+
+// The shipped model (data/models/igev_stereo.ckpt, 8 iterations) on the test device against the
+// same model on the CPU of this process, and against a reference file written on another machine's
+// CPU (IGEV_DEVICE_REFERENCE_DIR/igev_stereo_shipped.pt; with IGEV_WRITE_DEVICE_REFERENCE=1 on CPU
+// this test writes it). The pair: a blob texture and the same texture shifted by 7 px (as
+// shipped_model_test.cc), 128x192. Tolerances: max 0.05 px, mean 0.005 px; trained weights on a
+// smooth pair keep rounding differences near 1e-3 px, a structural difference on one device (a
+// CPU-only kernel with a wrong CUDA fallback) shows as pixels. On CPU against this process the
+// numbers are the same bits and the comparison is skipped.
+TEST_F(IGEVStereoParity, ShippedModelOnTestDeviceMatchesCpu) {
+  const std::string weights = JoinPath(testing::SourceDir(), "data/models/igev_stereo.ckpt");
+  if (!FileExists(weights)) GTEST_SKIP() << "no shipped model at " << weights;
+  const std::string ref_path = testing::DeviceReferencePath("igev_stereo_shipped.pt");
+  const bool write = testing::WritingDeviceReference();
+  if (write) {
+    ASSERT_TRUE(TestOnCpu() && !ref_path.empty()) << "write references on CPU, with IGEV_DEVICE_REFERENCE_DIR";
+  }
+  const int64_t h = 128, w = 192, d = 7;
+  torch::manual_seed(0);
+  torch::Tensor noise = F::interpolate(
+      torch::rand({1, 3, h / 4, (w + d) / 4}),
+      F::InterpolateFuncOptions().size(std::vector<int64_t>{h, w + d}).mode(torch::kBicubic).align_corners(false));
+  noise = (noise.clamp(0, 1) * 255).round();
+  torch::Tensor left = noise.narrow(3, 0, w).contiguous(), right = noise.narrow(3, d, w).contiguous();
+  TensorMap reference;
+  if (!write && !ref_path.empty() && FileExists(ref_path)) {
+    reference = testing::LoadTensors(ref_path);
+    left = reference.at("left");
+    right = reference.at("right");
+  }
+  IGEVStereoOptions options;
+  options.iterations = 8;
+  IGEVStereo net = LoadNet(weights, options);  // on the test device
+  IGEVStereo cpu_net{nullptr};
+  if (!TestOnCpu()) {
+    cpu_net = IGEVStereo(options);
+    core::LoadStateDictStrict(*cpu_net, core::LoadCheckpoint(weights, "module."), weights);
+    cpu_net->eval();
+  }
+  torch::InferenceMode inference;
+  const torch::Tensor disparity = Host(net->forward(left, right).disparity);
+  ASSERT_TRUE(torch::isfinite(disparity).all().item<bool>());
+  const float median = disparity.narrow(2, 8, h - 16).narrow(3, 16, w - 32).median().item<float>();
+  EXPECT_NEAR(median, static_cast<float>(d), 0.5f) << "median disparity of the shifted pair";
+  if (write) {
+    testing::SaveTensors(ref_path, {{"left", left}, {"right", right}, {"disparity", disparity}});
+    std::cerr << "wrote the device reference " << ref_path << "\n";
+    return;
+  }
+  auto compare = [&](const std::string& against, const torch::Tensor& expected) {
+    const torch::Tensor diff = (disparity - expected.to(torch::kFloat32)).abs();
+    const double max_diff = diff.max().item<double>(), mean_diff = diff.mean().item<double>();
+    std::cerr << "device parity igev_stereo shipped model on " << testing::TestDeviceName() << " against " << against
+              << ": disparity max " << max_diff << " mean " << mean_diff << " px\n";
+    EXPECT_LE(max_diff, 0.05) << against;
+    EXPECT_LE(mean_diff, 0.005) << against;
+  };
+  if (!TestOnCpu()) compare("the CPU of this process", cpu_net->forward(left, right).disparity);
+  if (!reference.empty()) compare(ref_path, reference.at("disparity"));
 }
 
 }  // namespace

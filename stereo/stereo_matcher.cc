@@ -14,7 +14,6 @@
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
 #include "io/base/progress.h"
-#include "io/checkpoint/torch_archive.h"
 #include "io/stereo_resample.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/cpu_allocator.h"
@@ -94,16 +93,6 @@ int NetworkMaxDisparity(const StereoMatcherOptions& options) {
 }
 
 }  // namespace
-
-double RecommendedInputScale(const std::string& weights) {
-  if (!FileExists(weights)) THROW_DATA_ERROR(weights) << "weights file does not exist";
-  for (const auto& [key, value] : ckpt::ReadInferenceDefaults(weights)) {
-    if (key != "input_scale") continue;
-    if (!(value > 0 && value <= 4)) THROW_DATA_ERROR(weights) << "recommended input_scale " << value << " is not in (0, 4]";
-    return value;
-  }
-  return 1.0;
-}
 
 StereoPairImages ReadStereoPair(const std::string& left_path, const std::string& right_path) {
   DecodedImage left = ReadRgbChecked(left_path);

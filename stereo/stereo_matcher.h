@@ -50,12 +50,6 @@ struct StereoMatcherOptions {
   void Check() const;
 };
 
-// The input scale a checkpoint recommends (its "inference_defaults" entry "input_scale",
-// io/checkpoint/torch_archive.h), or 1 when it names none, as the authors' checkpoints do. The
-// shipped model carries 2. Throws igev::DataError for a file that is not a checkpoint or a scale
-// outside (0, 4].
-double RecommendedInputScale(const std::string& weights);
-
 // A decoded pair, validated: both 8-bit RGB (CV_8UC3) of one size; `grayscale` when both inputs
 // were single-channel (tiled to RGB).
 struct StereoPairImages {

@@ -262,4 +262,13 @@ InferenceDefaults ReadInferenceDefaults(const std::string& path) {
   return ReadInferenceDefaults(ReadFileBytes(path), path);
 }
 
+double RecommendedInputScale(const std::string& path) {
+  double scale = 1.0;
+  for (const auto& [name, value] : ReadInferenceDefaults(path)) {
+    if (name == "input_scale") scale = value;
+  }
+  if (!(scale > 0 && scale <= 4)) THROW_DATA_ERROR(path) << "recommended input_scale " << scale << " is not in (0, 4]";
+  return scale;
+}
+
 }  // namespace igev::ckpt

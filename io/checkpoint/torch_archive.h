@@ -68,6 +68,11 @@ constexpr const char* kInferenceDefaultsKey = "inference_defaults";
 // not a dict of str -> number.
 InferenceDefaults ReadInferenceDefaults(const std::string& path);
 InferenceDefaults ReadInferenceDefaults(const std::vector<uint8_t>& file_bytes, const std::string& source);
+// The input scale a checkpoint recommends for its network (entry "input_scale"; igev_stereo and
+// igev_mvs apply it when the user gives no --scale), or 1 when it names none, as the authors'
+// checkpoints do. Throws igev::DataError for a missing file, a non-checkpoint, or a scale outside
+// (0, 4].
+double RecommendedInputScale(const std::string& path);
 
 // Writes `tensors` as torch.save does, in the authors' checkpoint format: if `wrap_key` is non-empty
 // the file holds {wrap_key: OrderedDict(name -> tensor)}, else the OrderedDict itself. Names are

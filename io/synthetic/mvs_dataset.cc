@@ -52,7 +52,28 @@ void WriteScanList(const std::string& output_dir, const std::string& file) {
 struct ScanContent {
   Scene scene;
   std::vector<PinholeCamera> cameras;
+  bool row = false;  // a multi-baseline row (LinearRigOptions), not the ring
 };
+
+// View pairs of a row of cameras: the nearest views first (score 1 / steps, the right one first at
+// equal distance), as a sequence is matched. The MVSNet score would rank the far views first (it
+// favours 5-degree angles) and so never show a network the small baselines a row is made for.
+std::vector<io::ViewPair> RowViewPairs(int num_views, int max_sources) {
+  std::vector<io::ViewPair> pairs;
+  for (int ref = 0; ref < num_views; ++ref) {
+    io::ViewPair pair;
+    pair.ref_id = ref;
+    for (int step = 1; step < num_views && static_cast<int>(pair.sources.size()) < max_sources; ++step) {
+      for (const int k : {ref + step, ref - step}) {
+        if (k >= 0 && k < num_views && static_cast<int>(pair.sources.size()) < max_sources) {
+          pair.sources.emplace_back(k, 1.0 / step);
+        }
+      }
+    }
+    pairs.push_back(pair);
+  }
+  return pairs;
+}
 
 ScanContent MakeScan(const MvsSetOptions& options, TextureBank& bank, const Rng& scan_rng) {
   ScanContent scan;
@@ -81,6 +102,7 @@ ScanContent MakeScan(const MvsSetOptions& options, TextureBank& bank, const Rng&
     const double hi = std::max(options.min_step_disparity, std::min(options.max_step_disparity, widest));
     rig.step_disparity = kind_rng.LogUniform(options.min_step_disparity, hi);
     scan.cameras = MakeLinearRig(rig, scan.scene.focus.cast<double>(), options.width, options.height, K, kind_rng);
+    scan.row = true;
     return scan;
   }
   RingRigOptions rig = options.rig;
@@ -122,7 +144,8 @@ void GenerateTrainScan(const MvsSetOptions& options, const std::string& scan_nam
                           internal::ToMvsnetCamera(scan.cameras[v], options.intrinsics_scale, dmin, dmax));
     depths.push_back(g.depth);
   }
-  const auto pairs = ComputeViewPairs(scan.cameras, depths, options.max_sources);
+  const auto pairs = scan.row ? RowViewPairs(options.num_views, options.max_sources)
+                              : ComputeViewPairs(scan.cameras, depths, options.max_sources);
   io::WritePairFile(JoinPath(cam_dir, "pair.txt"), pairs);
   const std::string shared_pairs = JoinPath(out, options.cameras_folder + "/pair.txt");
   if (!FileExists(shared_pairs)) io::WritePairFile(shared_pairs, pairs);
@@ -159,7 +182,8 @@ void GenerateTestScan(const MvsSetOptions& options, const std::string& scan_name
     cloud = VoxelDownsample(cloud, voxel);
     depths.push_back(g.depth);
   }
-  io::WritePairFile(JoinPath(scan_dir, "pair.txt"), ComputeViewPairs(scan.cameras, depths, options.max_sources));
+  io::WritePairFile(JoinPath(scan_dir, "pair.txt"), scan.row ? RowViewPairs(options.num_views, options.max_sources)
+                                                               : ComputeViewPairs(scan.cameras, depths, options.max_sources));
   io::WritePointCloudPly(JoinPath(scan_dir, "gt_points.ply"), cloud);
   io::WriteTriangleMeshPly(JoinPath(scan_dir, "gt_mesh.ply"), SceneToMesh(scan.scene));
 }

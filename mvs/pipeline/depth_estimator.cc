@@ -25,7 +25,7 @@ namespace igev::mvs {
 
 bool DepthEstimatorOptions::Check() const {
   return !weights.empty() && num_views >= 2 && iterations >= 1 && max_image_size >= 32 && width >= 0 && height >= 0 &&
-         depth_chunk >= 0;
+         depth_chunk >= 0 && input_scale > 0 && input_scale <= 4;
 }
 
 namespace {
@@ -172,7 +172,8 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
     Timer timer;
     try {
       const WorkingSize size =
-          ComputeWorkingSize(ref.width, ref.height, options.max_image_size, options.width, options.height);
+          ComputeWorkingSize(ref.width, ref.height, options.max_image_size, options.width, options.height,
+                             options.input_scale);
       std::vector<int> views = {problem.ref};
       for (size_t k = 0; k < problem.sources.size() && static_cast<int>(views.size()) < options.num_views; ++k) {
         views.push_back(problem.sources[k]);

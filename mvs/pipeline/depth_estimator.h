@@ -26,6 +26,8 @@ struct DepthEstimatorOptions {
   int max_image_size = 640;       // longer side of the working size (CPU-friendly default)
   int width = 0;                  // explicit working size (both > 0: overrides max_image_size;
   int height = 0;                 //   rounded to multiples of 32)
+  double input_scale = 1.0;       // the working size under max_image_size times this (ComputeWorkingSize):
+                                  //   above 1 enlarges small images; (0, 4]
   std::string device = "cpu";     // "cpu" or "cuda[:N]" when LibTorch has CUDA
   int num_threads = 0;            // 0: all cores
   bool overwrite = false;         // recompute views whose outputs exist

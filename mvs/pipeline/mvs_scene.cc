@@ -220,7 +220,8 @@ MvsScene LoadDtuScene(const std::string& scan_dir, const SceneOptions& options) 
   return scene;
 }
 
-WorkingSize ComputeWorkingSize(int width, int height, int max_image_size, int fixed_width, int fixed_height) {
+WorkingSize ComputeWorkingSize(int width, int height, int max_image_size, int fixed_width, int fixed_height,
+                               double scale) {
   THROW_CHECK(width > 0 && height > 0) << "image size " << width << "x" << height;
   const auto round32 = [](double v) { return std::max(32, static_cast<int>(std::lround(v / 32.0)) * 32); };
   WorkingSize size;
@@ -230,9 +231,10 @@ WorkingSize ComputeWorkingSize(int width, int height, int max_image_size, int fi
     return size;
   }
   THROW_CHECK(max_image_size >= 32) << "max image size " << max_image_size;
-  const double scale = std::min(1.0, static_cast<double>(max_image_size) / std::max(width, height));
-  size.width = std::max(32, static_cast<int>(std::floor(width * scale / 32.0)) * 32);
-  size.height = std::max(32, static_cast<int>(std::floor(height * scale / 32.0)) * 32);
+  THROW_CHECK(scale > 0) << "working-size scale must be > 0, got " << scale;
+  const double factor = std::min(1.0, static_cast<double>(max_image_size) / std::max(width, height)) * scale;
+  size.width = std::max(32, static_cast<int>(std::floor(width * factor / 32.0 + 1e-9)) * 32);
+  size.height = std::max(32, static_cast<int>(std::floor(height * factor / 32.0 + 1e-9)) * 32);
   return size;
 }
 

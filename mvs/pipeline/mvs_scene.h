@@ -69,14 +69,16 @@ MvsScene MultiBaselineScene(const io::MultiBaselineSet& set, double focal, doubl
 
 // Network input size for an image of width x height: both multiples of 32. With explicit
 // width/height (> 0) those are rounded to the nearest multiple of 32 (at least 32); otherwise the
-// image is scaled so that its longer side is at most max_image_size (never upscaled), then each side
-// rounded down to a multiple of 32. The aspect ratio changes by at most 31 px per side; intrinsics
-// are scaled per axis accordingly (ScaleIntrinsics), as the authors' loaders do.
+// image is scaled so that its longer side is at most max_image_size (never upscaled), then by
+// `scale` (> 1 enlarges: more pixels per unit of disparity), then each side rounded down to a
+// multiple of 32. The aspect ratio changes by at most 31 px per side; intrinsics are scaled per axis
+// accordingly (ScaleIntrinsics), as the authors' loaders do.
 struct WorkingSize {
   int width = 0;
   int height = 0;
 };
-WorkingSize ComputeWorkingSize(int width, int height, int max_image_size, int fixed_width = 0, int fixed_height = 0);
+WorkingSize ComputeWorkingSize(int width, int height, int max_image_size, int fixed_width = 0, int fixed_height = 0,
+                               double scale = 1.0);
 
 // K for an image resized from (width, height) to (new_width, new_height): row 0 scaled by
 // new_width/width, row 1 by new_height/height, without half-pixel terms (the authors' convention).

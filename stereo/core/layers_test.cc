@@ -1,4 +1,5 @@
-// Unit tests of the shared IGEV layers against hand-derived values and the Python semantics.
+// Unit tests of the shared IGEV layers against hand-derived values and the Python semantics, and
+// (OnTestDevice) the layers on $IGEV_TEST_DEVICE against the same layers on the CPU.
 #include <torch/torch.h>
 
 #include "io/base/check.h"
@@ -11,6 +12,7 @@
 #include "stereo/core/submodule.h"
 #include "stereo/core/update.h"
 #include "stereo/core/winograd_conv.h"
+#include "tests/test_device.h"
 #include "tests/testing.h"
 
 namespace igev::core {
@@ -310,6 +312,129 @@ TEST(Runtime, ThreadsAndDevices) {
   EXPECT_THROW(CheckDeviceName("tpu"), igev::Error);
   if (!CudaAvailable()) {
     EXPECT_THROW(CheckDeviceName("cuda"), igev::Error);
+  }
+}
+
+}  // namespace
+}  // namespace igev::core
+
+// ---- The layers on the test device (IGEV_TEST_DEVICE, tests/test_device.h) against the CPU. On
+// CPU both sides are the CPU and the comparisons are trivial; on CUDA they check the paths that the
+// CPU fast kernels (fused GRU weights, in-place instance norm, folded BatchNorm, direct lookups)
+// hand over to LibTorch's generic ops there. Tolerance 1e-5 relative to max(1, max|x|): float32 in
+// another summation order (TF32 off), one layer deep.
+namespace igev::core {
+namespace {
+
+using testing::Host;
+
+class OnTestDevice : public ::testing::Test {
+ protected:
+  void SetUp() override { IGEV_PREPARE_TEST_DEVICE(); }
+  static torch::Device Device() { return testing::TestDevice(); }
+  static void ExpectMatchesCpu(const std::string& name, const torch::Tensor& on_device, const torch::Tensor& on_cpu,
+                               double tol = 1e-5) {
+    ASSERT_TRUE(on_device.defined() && on_cpu.defined()) << name;
+    ASSERT_EQ(on_device.device().type(), Device().type()) << name << " did not run on the test device";
+    ASSERT_EQ(on_device.sizes(), on_cpu.sizes()) << name;
+    const torch::Tensor d = Host(on_device).to(torch::kFloat64), c = on_cpu.to(torch::kFloat64);
+    const double scale = std::max(1.0, c.abs().max().item<double>());
+    EXPECT_LE((d - c).abs().max().item<double>(), tol * scale) << name << " on " << testing::TestDeviceName();
+  }
+};
+
+TEST_F(OnTestDevice, SamplingAndFastOpsMatchCpu) {
+  torch::NoGradGuard no_grad;
+  const torch::Device dev = Device();
+  const torch::Tensor vol = torch::randn({50, 64});
+  const torch::Tensor pos = torch::rand({50, 9}) * 80 - 8;
+  const torch::Tensor coords = torch::stack({pos, torch::zeros_like(pos)}, -1).view({50, 1, 9, 2});
+  ExpectMatchesCpu("BilinearSampler1D", BilinearSampler1D(vol.view({50, 1, 1, 64}).to(dev), coords.to(dev)),
+                   BilinearSampler1D(vol.view({50, 1, 1, 64}), coords));
+  ExpectMatchesCpu("LinearLookup1D", LinearLookup1D(vol.to(dev), pos.to(dev)), LinearLookup1D(vol, pos));
+  const torch::Tensor low = torch::randn({2, 1, 6, 7}), weights = torch::randn({2, 9, 24, 28}).softmax(1);
+  ExpectMatchesCpu("ContextUpsample", ContextUpsample(low.to(dev), weights.to(dev)), ContextUpsample(low, weights));
+  const torch::Tensor x = torch::randn({2, 5, 9, 11});
+  ExpectMatchesCpu("Pool2x", Pool2x(x.to(dev)), Pool2x(x));
+  ExpectMatchesCpu("Interp", Interp(x.to(dev), torch::zeros({2, 5, 17, 23}, dev)), Interp(x, torch::zeros({2, 5, 17, 23})));
+  const auto cl = torch::MemoryFormat::ChannelsLast;
+  const torch::Tensor a = torch::randn({2, 5, 3, 4}).contiguous(cl), b = torch::randn({2, 1, 3, 4});
+  ExpectMatchesCpu("CatChannels", CatChannels({a.to(dev), b.to(dev)}), CatChannels({a, b}), 0.0);
+  // InstanceNorm_ works in place: each side on its own copy.
+  const torch::Tensor v = torch::randn({2, 5, 7, 9}) * 3 + 1;
+  const torch::Tensor v_cpu = InstanceNorm_(v.clone());
+  ExpectMatchesCpu("InstanceNorm_", InstanceNorm_(v.clone().to(dev)), v_cpu);
+  const torch::Tensor v3 = torch::randn({1, 3, 4, 6, 5}) + 10;
+  const torch::Tensor v3_cpu = InstanceNorm_(v3.clone());
+  ExpectMatchesCpu("InstanceNorm_ 3-D", InstanceNorm_(v3.clone().to(dev)), v3_cpu, 1e-4);
+}
+
+TEST_F(OnTestDevice, FoldedConvBatchNormMatchesCpu) {
+  torch::nn::Conv2d conv(torch::nn::Conv2dOptions(6, 8, 3).stride(2).padding(1));
+  torch::nn::BatchNorm2d bn(8);
+  {
+    torch::NoGradGuard no_grad;
+    bn->running_mean.normal_();
+    bn->running_var.uniform_(0.5, 2.0);
+  }
+  bn->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::randn({2, 6, 9, 11}).contiguous(torch::MemoryFormat::ChannelsLast);
+  FoldedConvBatchNorm on_cpu, on_device;
+  const torch::Tensor expected = on_cpu.Forward(x, conv, bn);
+  conv->to(Device());
+  bn->to(Device());
+  ExpectMatchesCpu("FoldedConvBatchNorm", on_device.Forward(x.to(Device()), conv, bn), expected);
+  ExpectMatchesCpu("bn(conv(x))", bn->forward(conv->forward(x.to(Device()))), expected);
+}
+
+TEST_F(OnTestDevice, GruUpdateBlockHourglassAndFeatureMatchCpu) {
+  const torch::Device dev = Device();
+  auto to_dev = [&](const std::vector<torch::Tensor>& xs) {
+    std::vector<torch::Tensor> out;
+    for (const torch::Tensor& x : xs) out.push_back(x.to(dev));
+    return out;
+  };
+  ConvGRU gru(16, 24);
+  const torch::Tensor h = torch::tanh(torch::randn({2, 16, 9, 11}));
+  const std::vector<torch::Tensor> x = {torch::randn({2, 10, 9, 11}), torch::randn({2, 14, 9, 11})};
+  const GruContext ctx{torch::randn({2, 16, 9, 11}), torch::randn({2, 16, 9, 11}), torch::randn({2, 16, 9, 11})};
+  UpdateBlockOptions mvs_options;
+  BasicMultiUpdateBlock block(mvs_options);
+  const std::vector<torch::Tensor> net = {torch::randn({1, 128, 16, 20}).tanh(), torch::randn({1, 128, 8, 10}).tanh(),
+                                          torch::randn({1, 128, 4, 5}).tanh()};
+  const torch::Tensor corr = torch::randn({1, 36, 16, 20});
+  const torch::Tensor disp = torch::rand({1, 1, 16, 20}) * 63;
+  const std::vector<torch::Tensor> feats = {torch::randn({1, 96, 16, 16}), torch::randn({1, 64, 8, 8}),
+                                            torch::randn({1, 192, 4, 4}), torch::randn({1, 160, 2, 2})};
+  Hourglass hourglass(8, 8);
+  hourglass->eval();
+  const torch::Tensor volume = torch::randn({1, 8, 16, 16, 16});
+  Feature feature;
+  feature->eval();
+  const torch::Tensor image = torch::rand({2, 3, 64, 96}) * 2 - 1;
+  torch::NoGradGuard no_grad;
+  // On the CPU first, then the same modules moved to the device.
+  const torch::Tensor gru_cpu = gru->ForwardFused(h, ctx, x);
+  const UpdateBlockOutput block_cpu = block->forward(net, {}, corr, disp);
+  const torch::Tensor hourglass_cpu = hourglass->forward(volume, feats);
+  const std::vector<torch::Tensor> feature_cpu = feature->forward(image);
+  gru->to(dev);
+  block->to(dev);
+  hourglass->to(dev);
+  feature->to(dev);
+  const GruContext ctx_dev{ctx.cz.to(dev), ctx.cr.to(dev), ctx.cq.to(dev)};
+  ExpectMatchesCpu("ConvGRU fused", gru->ForwardFused(h.to(dev), ctx_dev, to_dev(x)), gru_cpu);
+  ExpectMatchesCpu("ConvGRU", gru->forward(h.to(dev), ctx_dev, to_dev(x)), gru_cpu);
+  const UpdateBlockOutput block_dev = block->forward(to_dev(net), {}, corr.to(dev), disp.to(dev));
+  for (int k = 0; k < 3; ++k) ExpectMatchesCpu("update block net " + std::to_string(k), block_dev.net[k], block_cpu.net[k]);
+  ExpectMatchesCpu("update block delta", block_dev.delta_disp, block_cpu.delta_disp, 1e-4);
+  ExpectMatchesCpu("update block mask features", block_dev.mask_feat_4, block_cpu.mask_feat_4, 1e-4);
+  ExpectMatchesCpu("Hourglass", hourglass->forward(volume.to(dev), to_dev(feats)), hourglass_cpu, 1e-4);
+  const std::vector<torch::Tensor> feature_dev = feature->forward(image.to(dev));
+  ASSERT_EQ(feature_dev.size(), feature_cpu.size());
+  for (size_t i = 0; i < feature_cpu.size(); ++i) {
+    ExpectMatchesCpu("Feature " + std::to_string(i), feature_dev[i], feature_cpu[i], 1e-4);
   }
 }
 
