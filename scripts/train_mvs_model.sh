@@ -8,8 +8,8 @@
 # The shipped model is three runs (model card), each from the float16 export of the one before:
 #   STAGE=1 scripts/train_mvs_model.sh W     # 2,000 steps from scratch, 3 views
 #   STAGE=2 scripts/train_mvs_model.sh W     # 1,200 steps from stage 1, 5 views
-#   STAGE=3 scripts/train_mvs_model.sh W     # 1,000 steps from stage 2, rows of cameras, stereo layers
-#   build/bin/igev_train export --in W/run_stage3/checkpoints/step_0001000.ckpt --out data/models/igev_mvs.ckpt --fp16
+#   STAGE=3 THREADS=1 scripts/train_mvs_model.sh W   # 700 steps from stage 2, rows of cameras, stereo layers
+#   build/bin/igev_train export --in W/run_stage3/checkpoints/step_0000700.ckpt --out data/models/igev_mvs.ckpt --fp16
 # Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5), and
 # STAGE=3 stage 2's (commit 85c6cd7).
 # Stage 1 ran before this script existed and its render seed was not recorded: STAGE=1 renders
@@ -25,7 +25,7 @@
 # (seed 12347); the model card also evaluates on 4 open ones (seed 12345). None is trained on.
 #
 # Environment: STAGE (1, 2 or 3, default 3), STEPS (total steps, the one-cycle spans STEPS + 100;
-# default 2000, 1200 and 1000), INIT (start from these weights with a fresh optimiser; default in
+# default 2000, 1200 and 700), INIT (start from these weights with a fresh optimiser; default in
 # stages 2 and 3: the file the stage before shipped, see above; ignored once the run has a checkpoint),
 # SEED (training seed, default 666, 2027 and 2052), THREADS (default 1; the shipped stage 3 ran with 2;
 # see train_stereo_model.sh on threads and nice), BIN (default build/bin).
@@ -44,7 +44,7 @@ case "$STAGE" in
      scans=(--num-scenes 60 --seed 0); train_set=mvs_open ;;
   2) STEPS=${STEPS:-1200}; SEED=${SEED:-2027}; views=5
      scans=(--num-scenes 100 --seed 2027 --min-walls 3); train_set=mvs_walls ;;
-  3) STEPS=${STEPS:-1000}; SEED=${SEED:-2052}; views=5
+  3) STEPS=${STEPS:-700}; SEED=${SEED:-2052}; views=5
      scans=(--num-scenes 200 --seed 2050 --min-walls 3 --linear-rigs 0.6); train_set=mvs_rows ;;
   *) echo "train_mvs_model: STAGE must be 1, 2 or 3, not '$STAGE'" >&2; exit 1 ;;
 esac
