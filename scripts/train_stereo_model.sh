@@ -15,13 +15,13 @@
 #   igev_train export --in W/run_stage6/checkpoints/step_0001000.ckpt --out W/s6.ckpt --fp16
 #   STAGE=8 INIT=W/s6.ckpt STEPS=1000 scripts/train_stereo_model.sh W
 #   igev_train export --in W/run_stage8/checkpoints/step_0001000.ckpt --out W/s8.ckpt --fp16
-#   igev_train average --in W/s6.ckpt W/s8.ckpt --out W/s68.ckpt --fp16          # shipped in session 16
+#   igev_train average --in W/s6.ckpt W/s8.ckpt --out W/s68.ckpt --fp16          # the file shipped before this one
 #   STAGE=8 RUN=run_stage9 INIT=W/s68.ckpt SEED=2041 STEPS=1000 scripts/train_stereo_model.sh W
 #   igev_train export --in W/run_stage9/checkpoints/step_0001000.ckpt --out W/s9.ckpt --fp16
 #   igev_train average --in W/s68.ckpt W/s9.ckpt --out data/models/igev_stereo.ckpt --fp16
 # (stages 2 to 6 started from the float16 export of the checkpoint shipped before them). Stages 7 and 10
 # were not shipped, and stage 10's average with the shipped file was 2.9% better on the held-out sets,
-# under the 5% bar; the figures of every stage are in the model card (data/README.md). The next stage
+# under the 5% bar (each stage's figures: the git history of data/README.md). The next stage
 # goes on from that average:
 #   igev_train export --in W/run_stage10/checkpoints/step_0001000.ckpt --out W/s10.ckpt --fp16
 #   igev_train average --in data/models/igev_stereo.ckpt W/s10.ckpt --out W/s10avg.ckpt --fp16
