@@ -1,5 +1,5 @@
 # igev_report: report.html of a workspace (3-D viewer, gallery, the run's figures) and of the
-# evaluations (sortable tables with error maps or clouds); torch-free, on igev_io. The page's own
+# evaluations (sortable tables with error maps or clouds); torch-free, on igev_io and igev_mvs_scene (the output layout of depth_outputs.h). The page's own
 # script and style (assets/) are compiled in; three.js comes from Debian's libjs-three at run time.
 set(IGEV_REPORT_ASSETS ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.js ${CMAKE_CURRENT_SOURCE_DIR}/assets/report.css)
 add_custom_command(
@@ -12,7 +12,7 @@ add_custom_command(
 igev_add_library(NAME igev_report
   SRCS report.h html.h html.cc cloud_pack.h cloud_pack.cc report_util.h report_util.cc workspace_report.cc
        eval_report.cc ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cc
-  PUBLIC_LINK_LIBS igev_io nlohmann_json::nlohmann_json)
+  PUBLIC_LINK_LIBS igev_io igev_mvs_scene nlohmann_json::nlohmann_json)
 
 if(TESTS_ENABLED)
   # Test support: the analytic workspace and evaluation folders the tests (and the README screenshot)

@@ -34,6 +34,7 @@
 #include "io/image_io.h"
 #include "io/mvsnet_io.h"
 #include "io/point_cloud.h"
+#include "mvs/pipeline/depth_outputs.h"
 #include "report/cloud_pack.h"
 #include "report/html.h"
 #include "report/report.h"
@@ -44,20 +45,12 @@ namespace fs = std::filesystem;
 using internal::Num;
 using internal::ReadJsonFile;
 using internal::Str;
+using mvs::ViewStem;  // the output file stem of a view, as igev_mvs depth names its maps
 using nlohmann::json;
 
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string ViewStem(const std::string& image_name) {
-  std::string stem = image_name;
-  const size_t dot = stem.find_last_of('.');
-  const size_t slash = stem.find_last_of('/');
-  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) stem = stem.substr(0, dot);
-  std::replace(stem.begin(), stem.end(), '/', '_');
-  return stem;
-}
 
 json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 

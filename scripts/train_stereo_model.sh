@@ -41,7 +41,7 @@
 # THREADS (default 1: with
 # other work on the machine one thread is much faster than two fighting for cores; THREADS=2 stays at
 # full speed if the other work runs under `nice -n 19` with `sysctl kernel.sched_autogroup_enabled=0`,
-# since with autogroups nice only orders processes of one session), BIN (default
+# since with autogroups nice only orders processes started from one terminal), BIN (default
 # build/bin), WARM_START (default data/models/igev_mvs.ckpt: the shipped MVS model's feature network,
 # hourglass and GRU start the fresh run, which then reached the from-scratch run's step-400 validation
 # at step 200; "" = from scratch; ignored once the run has a checkpoint, and when INIT is given). The
