@@ -89,6 +89,12 @@ int main(int argc, char** argv) {
                   "widen each sample's depth range in inverse depth by up to this share of its span on each "
                   "side (default 0: the cam file's range, as the authors)")
       ->check(CLI::NonNegativeNumber);
+  std::vector<double> mvs_zoom;
+  mvs->add_option("--zoom", mvs_zoom,
+                  "MIN MAX: shrink each training sample by a log-uniform factor in [MIN, MAX] (<= 1) before the "
+                  "crop, as far as the crop fits: smaller disparities, sharper pixels (default 1 1: off)")
+      ->expected(2)
+      ->check(CLI::Range(0.05, 1.0));
   mvs->add_flag("!--no-jitter", mvs_options.color_jitter, "no colour jitter");
 
   CLI::App* stereo = app.add_subcommand("stereo", "train IGEV-Stereo (Scene Flow / KITTI / Middlebury layouts)");
@@ -118,6 +124,10 @@ int main(int argc, char** argv) {
   avg->add_option("--out", average_out, "output checkpoint")->required();
   avg->add_flag("--fp16", average_fp16, "store floating tensors as float16");
   CLI11_PARSE(app, argc, argv);
+  if (mvs_zoom.size() == 2) {
+    mvs_options.min_zoom = std::min(mvs_zoom[0], mvs_zoom[1]);
+    mvs_options.max_zoom = std::max(mvs_zoom[0], mvs_zoom[1]);
+  }
   return igev::apps::RunReportingErrors("igev_train", [&] {
     if (*exp) {
       igev::ckpt::InferenceDefaults defaults;

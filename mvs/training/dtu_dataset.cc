@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -45,6 +46,8 @@ void DtuTrainOptions::Check() const {
   THROW_CHECK_GT(intrinsics_scale, 0.0) << "DtuTrainOptions.intrinsics_scale";
   THROW_CHECK(min_scale > 0 && min_scale <= max_scale) << "DtuTrainOptions: need 0 < min_scale <= max_scale";
   THROW_CHECK(max_range_widening >= 0) << "DtuTrainOptions: max_range_widening must be >= 0";
+  THROW_CHECK(min_zoom > 0 && min_zoom <= max_zoom && max_zoom <= 1)
+      << "DtuTrainOptions: need 0 < min_zoom <= max_zoom <= 1, not " << min_zoom << " .. " << max_zoom;
   THROW_CHECK(crop_height >= 0 && crop_width >= 0 && crop_height % 32 == 0 && crop_width % 32 == 0)
       << "DtuTrainOptions: crop " << crop_height << "x" << crop_width << " must be multiples of 32";
   THROW_CHECK((crop_height == 0) == (crop_width == 0)) << "DtuTrainOptions: give both crop sizes or neither";
@@ -128,6 +131,40 @@ std::string DtuTrainDataset::ImagePath(const std::string& scan, int vid, int lig
                                      std::to_string(light) + "_r5000.png");
 }
 
+void DtuTrainDataset::ZoomOut(Rng& rng, MvsSample* sample) const {
+  const int width = sample->images[0].cols, height = sample->images[0].rows;
+  // The smallest zoom at which the crop still fits (no crop: any).
+  double lowest = options_.min_zoom;
+  if (options_.crop_height > 0) {
+    lowest = std::max({lowest, static_cast<double>(options_.crop_width) / width,
+                       static_cast<double>(options_.crop_height) / height});
+  }
+  // A crop that needs more pixels than max_zoom leaves gets the smallest zoom that still fits it.
+  const double highest = std::max(options_.max_zoom, lowest);
+  if (lowest >= 1) return;
+  const double zoom = std::exp(rng.Uniform(std::log(lowest), std::log(highest)));
+  const cv::Size size(std::max(static_cast<int>(std::lround(width * zoom)), options_.crop_width),
+                      std::max(static_cast<int>(std::lround(height * zoom)), options_.crop_height));
+  const double zx = static_cast<double>(size.width) / width, zy = static_cast<double>(size.height) / height;
+  for (size_t i = 0; i < sample->images.size(); ++i) {
+    cv::Mat resized;
+    cv::resize(sample->images[i], resized, size, 0, 0, cv::INTER_AREA);
+    sample->images[i] = resized;
+    // Pixel centres: x' + 0.5 = (x + 0.5) z, as cv::resize maps them.
+    Eigen::Matrix3d& k = sample->intrinsics[i];
+    k.row(0) *= zx;
+    k.row(1) *= zy;
+    k(0, 2) += 0.5 * zx - 0.5;
+    k(1, 2) += 0.5 * zy - 0.5;
+  }
+  // The source pixel nearest to each pixel centre (ties: the lower one) keeps depths unblended across edges.
+  cv::Mat depth, mask;
+  cv::resize(sample->depth, depth, size, 0, 0, cv::INTER_NEAREST_EXACT);
+  cv::resize(sample->mask, mask, size, 0, 0, cv::INTER_NEAREST_EXACT);
+  sample->depth = depth;
+  sample->mask = mask;
+}
+
 MvsSample DtuTrainDataset::Load(int64_t index, Rng* rng) const {
   THROW_CHECK(index >= 0 && index < size()) << "sample " << index << " of " << size();
   const Entry& e = samples_[index];
@@ -206,8 +243,10 @@ MvsSample DtuTrainDataset::Load(int64_t index, Rng* rng) const {
   sample.mask.setTo(0, ~(depth > 0));
   sample.depth = depth;
 
+  if (rng != nullptr && options_.robust && options_.min_zoom < 1) ZoomOut(*rng, &sample);
   if (options_.crop_height > 0) {
     const int ch = options_.crop_height, cw = options_.crop_width;
+    const int width = sample.images[0].cols, height = sample.images[0].rows;  // after the zoom
     if (ch > height || cw > width) {
       THROW_DATA_ERROR(JoinPath(root, "Rectified/" + scan + "_train")) << "crop " << ch << "x" << cw << " is larger than the images (" << height
                                                << "x" << width << ")";

@@ -51,6 +51,12 @@ struct DtuTrainOptions {
   // of its inverse depth), so the network sees ranges wider than the scene, as a user's (from sparse
   // points, or a guess) are. 0 = the cam file's range, as the authors.
   double max_range_widening = 0;
+  // Random zoom-out (not in the authors' code): before the crop, a robust sample is resized by
+  // z ~ log-U(min_zoom, max_zoom) <= 1 (images INTER_AREA, depth and mask nearest, K with it), as
+  // far as the crop still fits. It makes disparities smaller and the images as sharp per pixel as
+  // real low-resolution photos, which renders at the training size are not. 1, 1 = off.
+  double min_zoom = 1;
+  double max_zoom = 1;
   bool color_jitter = true;          // ColorJitter(brightness 0.5, contrast 0.5) per image
   ColorJitterOptions jitter = MvsColorJitter();
   // Random crop (not in the authors' code; for speed): crop_height x crop_width pixels at an offset
@@ -91,6 +97,8 @@ class DtuTrainDataset {
   MvsSample Load(int64_t index, Rng* rng) const;
 
  private:
+  // The random zoom-out of DtuTrainOptions.min_zoom/max_zoom, applied before the crop.
+  void ZoomOut(Rng& rng, MvsSample* sample) const;
   struct Entry {
     int scan = 0;
     int light = 0;

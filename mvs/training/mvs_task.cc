@@ -119,6 +119,8 @@ class MvsTask : public TrainTask {
     data.lights = options.lights;
     data.robust = options.robust;
     data.max_range_widening = options.max_range_widening;
+    data.min_zoom = options.min_zoom;
+    data.max_zoom = options.max_zoom;
     data.color_jitter = options.color_jitter;
     data.crop_height = options.crop_height;
     data.crop_width = options.crop_width;

@@ -69,6 +69,7 @@ nlohmann::json OptionsJson(const TrainOptions& o) {
   j["num_views"] = o.num_views;
   j["robust"] = o.robust;
   if (o.max_range_widening > 0) j["max_range_widening"] = o.max_range_widening;
+  if (o.min_zoom < 1) j["zoom"] = {o.min_zoom, o.max_zoom};
   j["color_jitter"] = o.color_jitter;
   j["stereo_dataset"] = o.stereo_dataset;
   j["freeze_bn"] = o.freeze_bn;

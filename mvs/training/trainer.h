@@ -76,6 +76,7 @@ struct TrainOptions {
   std::vector<int> lights;     // DTU light indices to train on (empty = all present)
   bool robust = true;
   double max_range_widening = 0;  // DtuTrainOptions.max_range_widening
+  double min_zoom = 1, max_zoom = 1;  // DtuTrainOptions.min_zoom / max_zoom
   bool color_jitter = true;
   // Stereo data.
   std::string stereo_dataset = "sceneflow";  // sceneflow | kitti | middlebury

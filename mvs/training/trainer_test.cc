@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <filesystem>
 #include <fstream>
 
@@ -14,6 +16,8 @@
 #include "io/base/file_util.h"
 #include "io/synthetic/datasets.h"
 #include "mvs/igev_mvs.h"
+#include "mvs/training/dtu_dataset.h"
+#include "mvs/training/random.h"
 #include "mvs/training/optimizer.h"
 #include "mvs/training/train_task.h"
 #include "mvs/training/trainer.h"
@@ -77,6 +81,50 @@ void ExpectBitEqual(const core::NamedTorchTensors& a, const core::NamedTorchTens
     ASSERT_TRUE(mb.count(name)) << what << ": " << name << " missing";
     EXPECT_TRUE(torch::equal(t, mb.at(name))) << what << ": " << name << " differs";
   }
+}
+
+// The zoom-out resizes what the same draws give without it: images INTER_AREA, depth and mask
+// nearest to the pixel centre (at 1/2, ties go to the lower source pixel), K with the cv::resize pixel-centre mapping; depths are unchanged, so
+// a pixel's ray meets the same point; a crop larger than max_zoom allows gets the smallest zoom
+// that fits; validation samples are never zoomed.
+TEST(DtuDataset, ZoomOutResizesTheSameSampleConsistently) {
+  DtuTrainOptions plain;
+  plain.root = TinyMvsSet();
+  plain.num_views = 3;
+  plain.color_jitter = false;
+  DtuTrainOptions zoomed = plain;
+  zoomed.min_zoom = zoomed.max_zoom = 0.5;
+  const DtuTrainDataset a(plain), b(zoomed);
+  Rng ra(7), rb(7);
+  const MvsSample full = a.Load(1, &ra), half = b.Load(1, &rb);
+  ASSERT_EQ(full.images.size(), half.images.size());
+  EXPECT_EQ(half.images[0].size(), cv::Size(64, 48));
+  EXPECT_EQ(half.depth_min, full.depth_min);
+  EXPECT_EQ(half.depth_max, full.depth_max);
+  for (size_t i = 0; i < full.images.size(); ++i) {
+    cv::Mat expected;
+    cv::resize(full.images[i], expected, cv::Size(64, 48), 0, 0, cv::INTER_AREA);
+    EXPECT_EQ(cv::norm(expected, half.images[i], cv::NORM_INF), 0) << "view " << i;
+    EXPECT_NEAR(half.intrinsics[i](0, 0), 0.5 * full.intrinsics[i](0, 0), 1e-12);
+    EXPECT_NEAR(half.intrinsics[i](1, 1), 0.5 * full.intrinsics[i](1, 1), 1e-12);
+    EXPECT_NEAR(half.intrinsics[i](0, 2), (full.intrinsics[i](0, 2) + 0.5) * 0.5 - 0.5, 1e-12);
+    EXPECT_NEAR(half.intrinsics[i](1, 2), (full.intrinsics[i](1, 2) + 0.5) * 0.5 - 0.5, 1e-12);
+    EXPECT_TRUE(half.extrinsics[i].isApprox(full.extrinsics[i]));
+  }
+  for (int y = 0; y < 48; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      ASSERT_EQ(half.depth.at<float>(y, x), full.depth.at<float>(2 * y, 2 * x)) << x << "," << y;
+      ASSERT_EQ(half.mask.at<float>(y, x), full.mask.at<float>(2 * y, 2 * x)) << x << "," << y;
+    }
+  }
+  // A 64x96 crop needs at least 96/96 = 1 of the height: no zoom at all.
+  DtuTrainOptions tall = zoomed;
+  tall.crop_height = 96;
+  tall.crop_width = 64;
+  Rng rc(7);
+  EXPECT_EQ(DtuTrainDataset(tall).Load(1, &rc).images[0].size(), cv::Size(64, 96));
+  // Validation (no rng): full size.
+  EXPECT_EQ(b.Load(1, nullptr).images[0].size(), cv::Size(128, 96));
 }
 
 TEST(Trainer, StepsOnAFixedSampleReduceTheLoss) {
