@@ -5,6 +5,7 @@
 #   igev_base <- igev_io (io/, OpenCV, Eigen, Open3D)      <- igev_fusion (fusion/) <- igev_eval (eval/)
 #   igev_checkpoint <- igev_core (stereo/core, LibTorch)   <- igev_stereo_net (stereo/), igev_mvs_net (mvs/)
 #   pipelines (mvs/pipeline, stereo/app) join the two worlds; apps/ link everything.
+#   igev_cluster (cluster/, MPI or a group of one, std only) <- apps/.
 # The network libraries (core, stereo_net, mvs_net) depend only on LibTorch and the standard library,
 # so `cmake -DIGEV_NETWORK_ONLY=ON -DTorch_DIR=...` builds them alone against another LibTorch (e.g. CUDA).
 cmake_minimum_required(VERSION 3.18)
@@ -22,6 +23,7 @@ option(TESTS_ENABLED "Build the GoogleTest suites" ON)
 option(IGEV_NETWORK_ONLY "Build only the LibTorch network libraries (and their tests)" OFF)
 option(WERROR_ENABLED "Treat warnings as errors" OFF)
 option(ASAN_ENABLED "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(IGEV_WITH_MPI "Spread depth estimation and fusion over the ranks of an MPI job (Debian: libopenmpi-dev, openmpi-bin); off: one process" ON)
 option(IGEV_WITH_ONEDNN "Run the update block's 3x3 convolutions on oneDNN's Winograd kernel on CPU (Debian: libdnnl-dev, the oneDNN that Debian's LibTorch links); turn off when building against a LibTorch that bundles its own oneDNN" ON)
 
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
@@ -64,6 +66,12 @@ if(NOT IGEV_NETWORK_ONLY)
   find_package(Ceres REQUIRED)
   find_library(MATIO_LIBRARY NAMES matio REQUIRED)
   find_path(MATIO_INCLUDE_DIR NAMES matio.h REQUIRED)
+  if(IGEV_WITH_MPI)
+    find_package(MPI COMPONENTS C)
+    if(NOT MPI_C_FOUND)
+      message(FATAL_ERROR "MPI not found: install libopenmpi-dev (scripts/install_deps.sh) or configure with -DIGEV_WITH_MPI=OFF")
+    endif()
+  endif()
 endif()
 if(TESTS_ENABLED)
   enable_testing()
@@ -76,6 +84,8 @@ add_subdirectory(mvs)
 if(NOT IGEV_NETWORK_ONLY)
   add_subdirectory(fusion)
   add_subdirectory(eval)
+  # igev_cluster: MPI process group (torch-free); apps spread views over its ranks.
+  add_subdirectory(cluster)
   # igev_report: report.html of a workspace or an evaluation (torch-free); before apps, which call it.
   add_subdirectory(report)
   add_subdirectory(apps)

@@ -5,6 +5,9 @@
 //   igev_mvs fuse  --workspace WS | --dtu SCAN [--out DIR] ...    fuse the depth maps of `depth`
 //   igev_mvs run   --images DIR --workspace WS [...]              images -> COLMAP -> depth -> fusion -> mesh
 //   igev_mvs report --workspace WS [--aligned DIR]                 WS/report.html (run writes it too)
+//
+// Under an MPI launcher (`mpirun -n N igev_mvs depth|fuse ...`) depth and fuse spread the views over
+// the ranks (mvs/pipeline/distributed_depth.h); give each rank --threads (cores per rank).
 #include <CLI/CLI.hpp>
 
 #include <cstdlib>
@@ -14,6 +17,7 @@
 
 #include "apps/app_util.h"
 #include "apps/fusion_limit_flags.h"
+#include "cluster/mpi_world.h"
 #include "fusion/fusion.h"
 #include "fusion/meshing.h"
 #include "io/base/check.h"
@@ -23,6 +27,7 @@
 #include "io/base/progress.h"
 #include "mvs/pipeline/colmap_runner.h"
 #include "mvs/pipeline/depth_estimator.h"
+#include "mvs/pipeline/distributed_depth.h"
 #include "mvs/pipeline/fusion_bridge.h"
 #include "mvs/pipeline/mvs_scene.h"
 #include "report/html.h"
@@ -80,6 +85,7 @@ void AddDepthOptions(CLI::App* cmd, mvs::DepthEstimatorOptions& depth) {
 struct FusionFlags {
   std::string mode = "dynamic";
   fusion::FusionLimits limits;
+  double cache_mib = -1;  // < 0: FusionOptions' default
 };
 
 void AddFusionOptions(CLI::App* cmd, FusionFlags& flags, fusion::FusionOptions& fusion) {
@@ -90,6 +96,10 @@ void AddFusionOptions(CLI::App* cmd, FusionFlags& flags, fusion::FusionOptions& 
   cmd->add_option("--geo-depth-thres", fusion.geo_depth_thres, "fixed mode: max relative depth error");
   cmd->add_option("--geo-mask-thres", fusion.geo_mask_thres, "fixed mode: min consistent source views");
   cmd->add_option("--photo-thres", fusion.photo_thres, "fixed mode: min confidence");
+  cmd->add_option("--cache-mib", flags.cache_mib,
+                  "memory limit of the depth-map cache (MiB, per process; default " +
+                      std::to_string(fusion.max_cache_bytes >> 20) + ")")
+      ->check(CLI::NonNegativeNumber);
 }
 
 mvs::MvsScene LoadScene(const Inputs& in, const mvs::SceneOptions& options) {
@@ -132,10 +142,16 @@ fusion::FusionSummary Fuse(const mvs::MvsScene& scene, const std::string& out, c
                            bool real_scene, fusion::FusionOptions fusion_options) {
   fusion_options.mode = fusion::ParseFusionMode(flags.mode);
   fusion::SetFusionLimits(&fusion_options, real_scene, flags.limits);
-  const fusion::FusionInput input = mvs::BuildFusionInputFromOutputs(scene, out, fusion_options.UsesConfidence());
+  if (flags.cache_mib >= 0) fusion_options.max_cache_bytes = static_cast<int64_t>(flags.cache_mib * (1 << 20));
+  // Under mpirun the reference views are split over the ranks (fusion.h); rank 0 writes the files.
+  cluster::ProcessGroup& world = cluster::World();
+  const fusion::FusionInput input = mvs::BuildFusionInputFromOutputs(scene, out, fusion_options.UsesConfidence(),
+                                                                     /*remove_stale_temporaries=*/world.rank() == 0);
   if (input.views.empty()) throw Error("no depth maps in " + out + " to fuse (run `igev_mvs depth` first)");
-  const fusion::FusionSummary summary = fusion::RunFusion(input, fusion_options, out);
-  LOG_INFO << "fused cloud: " << summary.num_points << " points -> " << JoinPath(out, "fused.ply");
+  const fusion::FusionSummary summary = fusion::RunFusion(input, fusion_options, out, "", &world);
+  if (world.rank() == 0) {
+    LOG_INFO << "fused cloud: " << summary.num_points << " points -> " << JoinPath(out, "fused.ply");
+  }
   return summary;
 }
 
@@ -194,7 +210,7 @@ int main(int argc, char** argv) {
   report::AddWorkspaceReportFlags(report_cmd, &report_options);
 
   CLI11_PARSE(app, argc, argv);
-  return igev::apps::RunReportingErrors("igev_mvs", [&] {
+  const int code = igev::apps::RunReportingErrors("igev_mvs", [&] {
     if (depth->parsed() || fuse->parsed()) {
       if (in.workspace.empty() && in.dtu.empty()) throw Error("give --workspace or --dtu");
     }
@@ -202,7 +218,7 @@ int main(int argc, char** argv) {
       ResolveWeights(depth_options);
       const mvs::MvsScene scene = LoadScene(in, scene_options);
       LOG_INFO << scene.views.size() << " views, " << scene.problems.size() << " with sources and a depth range";
-      const auto results = mvs::RunDepthEstimation(scene, OutDir(in), depth_options);
+      const auto results = mvs::RunDepthEstimationOnAllRanks(scene, OutDir(in), depth_options, cluster::World());
       return ReportDepthResults(results) == static_cast<int>(results.size()) && !results.empty() ? EXIT_FAILURE
                                                                                                  : EXIT_SUCCESS;
     }
@@ -265,4 +281,7 @@ int main(int argc, char** argv) {
     }
     return EXIT_SUCCESS;
   });
+  // A rank that stops early would leave the others waiting in a collective: end the whole job.
+  if (code != EXIT_SUCCESS && cluster::World().size() > 1) cluster::World().Abort(code);
+  return code;
 }

@@ -1,8 +1,10 @@
 #include "fusion/fusion.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <functional>
 #include <memory>
@@ -213,9 +215,10 @@ struct PreparedView {
 
 class Fuser {
  public:
-  Fuser(const FusionInput& input, const FusionOptions& options)
+  Fuser(const FusionInput& input, const FusionOptions& options, cluster::ProcessGroup* group)
       : input_(input),
         options_(options),
+        group_(group != nullptr && group->size() > 1 ? group : nullptr),
         threads_(ResolveThreads(options.num_threads)),
         cache_([this](int index) { return LoadViewMaps(input_.views[index]); }, options.max_cached_views,
                options.max_cache_bytes) {}
@@ -237,9 +240,15 @@ class Fuser {
   double MeanRatio(const std::vector<double>& ratios) const {
     return NumpyPairwiseSum(ratios.data(), ratios.size()) / static_cast<double>(ratios.size());
   }
+  // Whether this rank runs reference view references_[v] (always, in one process).
+  bool Owns(size_t v) const { return group_ == nullptr || owner_[v] == group_->rank(); }
+  // Several ranks: rank 0 gets every rank's points, interleaved back into reference-view order.
+  void GatherCloud(io::PointCloud* cloud) const;
 
   const FusionInput& input_;
   const FusionOptions& options_;
+  cluster::ProcessGroup* group_;  // null: one process
+  std::vector<int> owner_;        // rank of each reference view (several ranks)
   int threads_;
   ViewCache cache_;
   std::vector<PreparedView> views_;
@@ -342,6 +351,13 @@ void Fuser::Prepare() {
                 << " are used (the dynamic filter is defined for at most " << kDynamicMaxSources << ")";
   }
   if (references_.empty()) THROW_DATA_ERROR("fusion input") << "no view can be fused (see the warnings above)";
+  if (group_ != nullptr) {
+    std::vector<double> costs;
+    for (int index : references_) {
+      costs.push_back(static_cast<double>(stats_[index].width) * stats_[index].height * stats_[index].num_sources);
+    }
+    owner_ = cluster::AssignByCost(costs, group_->size());
+  }
 }
 
 ViewPassResult Fuser::ProcessView(int index, PassKind kind, const DynamicThresholds* thresholds,
@@ -520,38 +536,118 @@ std::vector<double> Fuser::Pass(PassKind kind, const DynamicThresholds* threshol
   const char* what = kind == PassKind::kHistogram ? "fusion (search pass)"
                      : kind == PassKind::kCount   ? "fusion (search round)"
                                                   : "fusion";
-  ProgressReporter progress(what, static_cast<int>(references_.size()));
-  std::vector<double> ratios;
-  for (int index : references_) {
+  const size_t num_refs = references_.size();
+  int owned = 0;
+  for (size_t v = 0; v < num_refs; ++v) owned += Owns(v) ? 1 : 0;
+  ProgressReporter progress(group_ != nullptr ? std::string(what) + " (rank " + std::to_string(group_->rank()) + "/" +
+                                                    std::to_string(group_->size()) + ")"
+                                              : std::string(what),
+                            owned);
+  // Per reference view: pixels passing the geometric test, and kept by every test.
+  std::vector<int64_t> geo_kept(num_refs, 0), kept(num_refs, 0);
+  for (size_t v = 0; v < num_refs; ++v) {
+    const int index = references_[v];
+    if (!Owns(v)) {
+      if (kind == PassKind::kHistogram) histograms->push_back(std::vector<int64_t>(grid->steps(), 0));
+      continue;
+    }
     ViewPassResult pass = ProcessView(index, kind, thresholds, grid);
-    const double num_pixels = static_cast<double>(stats_[index].width) * stats_[index].height;
-    if (kind == PassKind::kHistogram) {
-      histograms->push_back(std::move(pass.histogram));
-    } else {
-      ratios.push_back(static_cast<double>(pass.geo_kept) / num_pixels);  // np.mean(geo_mask)
-    }
-    if (kind == PassKind::kOutput) {
-      EmitView(index, pass, &result->cloud, mask_dir);
-      stats_[index].kept = pass.kept;
-      stats_[index].geo_kept = pass.geo_kept;
-      stats_[index].kept_ratio = static_cast<double>(pass.kept) / num_pixels;
-      stats_[index].fused = true;
-    }
+    if (kind == PassKind::kHistogram) histograms->push_back(std::move(pass.histogram));
+    geo_kept[v] = pass.geo_kept;
+    kept[v] = pass.kept;
+    if (kind == PassKind::kOutput) EmitView(index, pass, &result->cloud, mask_dir);
     progress.Step(input_.views[index].name);
   }
+  // Several ranks: every rank needs every view's counts, to take the same search step and write
+  // the same summary; summing vectors that are zero where a rank does not own the view shares them.
+  if (group_ != nullptr) {
+    if (kind == PassKind::kHistogram) {
+      const size_t steps = static_cast<size_t>(grid->steps());
+      std::vector<int64_t> flat(num_refs * steps);
+      for (size_t v = 0; v < num_refs; ++v) std::copy((*histograms)[v].begin(), (*histograms)[v].end(), flat.begin() + v * steps);
+      group_->AllreduceSum(&flat);
+      for (size_t v = 0; v < num_refs; ++v) {
+        std::copy(flat.begin() + v * steps, flat.begin() + (v + 1) * steps, (*histograms)[v].begin());
+      }
+    } else {
+      std::vector<int64_t> counts(geo_kept);
+      counts.insert(counts.end(), kept.begin(), kept.end());
+      group_->AllreduceSum(&counts);
+      std::copy(counts.begin(), counts.begin() + num_refs, geo_kept.begin());
+      std::copy(counts.begin() + num_refs, counts.end(), kept.begin());
+    }
+  }
+  std::vector<double> ratios;
+  if (kind == PassKind::kHistogram) return ratios;
+  for (size_t v = 0; v < num_refs; ++v) {
+    const int index = references_[v];
+    const double num_pixels = static_cast<double>(stats_[index].width) * stats_[index].height;
+    ratios.push_back(static_cast<double>(geo_kept[v]) / num_pixels);  // np.mean(geo_mask)
+    if (kind == PassKind::kOutput) {
+      stats_[index].kept = kept[v];
+      stats_[index].geo_kept = geo_kept[v];
+      stats_[index].kept_ratio = static_cast<double>(kept[v]) / num_pixels;
+      stats_[index].fused = true;
+    }
+  }
   return ratios;
+}
+
+void Fuser::GatherCloud(io::PointCloud* cloud) const {
+  // Each rank's cloud holds its own views' points, view after view in reference order.
+  const bool normals = options_.estimate_normals;
+  const size_t point_bytes = sizeof(Eigen::Vector3f) * (normals ? 2 : 1) + 3;
+  std::string mine(cloud->size() * point_bytes, '\0');
+  char* out = mine.data();
+  for (size_t i = 0; i < cloud->size(); ++i) {
+    std::memcpy(out, cloud->points[i].data(), sizeof(Eigen::Vector3f));
+    out += sizeof(Eigen::Vector3f);
+    if (normals) {
+      std::memcpy(out, cloud->normals[i].data(), sizeof(Eigen::Vector3f));
+      out += sizeof(Eigen::Vector3f);
+    }
+    std::memcpy(out, cloud->colors[i].data(), 3);
+    out += 3;
+  }
+  const std::vector<std::string> all = group_->GatherStrings(mine, 0);
+  *cloud = io::PointCloud();
+  if (group_->rank() != 0) return;
+  std::vector<size_t> cursor(all.size(), 0);
+  for (size_t v = 0; v < references_.size(); ++v) {
+    const int r = owner_[v];
+    for (int64_t k = 0; k < stats_[references_[v]].kept; ++k) {
+      THROW_CHECK(cursor[r] + point_bytes <= all[r].size()) << "fusion: rank " << r << " sent fewer points than it counted";
+      const char* in = all[r].data() + cursor[r];
+      Eigen::Vector3f p, n;
+      std::memcpy(p.data(), in, sizeof(p));
+      in += sizeof(p);
+      if (normals) {
+        std::memcpy(n.data(), in, sizeof(n));
+        in += sizeof(n);
+        cloud->normals.push_back(n);
+      }
+      cloud->points.push_back(p);
+      std::array<uint8_t, 3> c;
+      std::memcpy(c.data(), in, 3);
+      cloud->colors.push_back(c);
+      cursor[r] += point_bytes;
+    }
+  }
 }
 
 FusionResult Fuser::Run(const std::string& mask_dir) {
   Timer timer;
   options_.Print();
+  // Rank 0 has removed the temporaries of a killed run before any rank writes masks.
+  if (group_ != nullptr) group_->Barrier();
   Prepare();
   if (!mask_dir.empty()) CreateDirs(mask_dir);
   FusionResult result;
   FusionSummary& summary = result.summary;
   summary.mode = FusionModeName(options_.mode);
   summary.num_reference_views = static_cast<int>(references_.size());
-  LOG_INFO << "Fusing " << references_.size() << " reference views (" << input_.views.size() << " views)";
+  LOG_INFO << "Fusing " << references_.size() << " reference views (" << input_.views.size() << " views)"
+           << (group_ != nullptr ? " on " + std::to_string(group_->size()) + " ranks" : std::string());
 
   if (options_.mode == FusionMode::kFixed) {
     Pass(PassKind::kOutput, nullptr, nullptr, nullptr, &result, mask_dir);
@@ -622,13 +718,27 @@ FusionResult Fuser::Run(const std::string& mask_dir) {
       }
     }
   }
+  if (group_ != nullptr) GatherCloud(&result.cloud);
   std::vector<double> kept_ratios;  // after every test (the search's ratios count the geometric test alone)
   for (int index : references_) kept_ratios.push_back(stats_[index].kept_ratio);
   summary.mean_kept_ratio = kept_ratios.empty() ? 0 : MeanRatio(kept_ratios);
   summary.views = stats_;
-  summary.num_points = static_cast<int64_t>(result.cloud.size());
+  summary.num_points = 0;
+  for (int index : references_) summary.num_points += stats_[index].kept;
   summary.passes = passes_;
   summary.cache = cache_.stats();
+  summary.num_ranks = group_ != nullptr ? group_->size() : 1;
+  if (group_ != nullptr) {  // counts summed over the ranks; the peaks are the largest rank's
+    std::vector<int64_t> counts = {summary.cache.hits, summary.cache.misses, summary.cache.evictions};
+    group_->AllreduceSum(&counts);
+    std::vector<int64_t> peaks = {summary.cache.peak_bytes, summary.cache.peak_entries};
+    group_->AllreduceMax(&peaks);
+    summary.cache.hits = counts[0];
+    summary.cache.misses = counts[1];
+    summary.cache.evictions = counts[2];
+    summary.cache.peak_bytes = peaks[0];
+    summary.cache.peak_entries = static_cast<int>(peaks[1]);
+  }
   summary.seconds = timer.ElapsedSeconds();
   LOG_INFO << "Fusion: " << summary.num_points << " points from " << references_.size() << " views, mean kept ratio "
            << summary.mean_kept_ratio
@@ -640,10 +750,11 @@ FusionResult Fuser::Run(const std::string& mask_dir) {
 
 }  // namespace
 
-FusionResult FuseDepthMaps(const FusionInput& input, const FusionOptions& options, const std::string& mask_dir) {
+FusionResult FuseDepthMaps(const FusionInput& input, const FusionOptions& options, const std::string& mask_dir,
+                           cluster::ProcessGroup* group) {
   THROW_CHECK(options.Check());
   THROW_CHECK(!input.views.empty()) << "fusion: no views";
-  Fuser fuser(input, options);
+  Fuser fuser(input, options, group);
   return fuser.Run(mask_dir);
 }
 

@@ -9,7 +9,7 @@ igev_add_library(NAME igev_fusion
     fusion.h fusion.cc fusion_io.cc
     meshing.h meshing.cc
     cloud_render.h cloud_render.cc
-  PUBLIC_LINK_LIBS igev_io igev_base Eigen3::Eigen ${OpenCV_LIBS}
+  PUBLIC_LINK_LIBS igev_io igev_base igev_cluster Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE_LINK_LIBS Open3D::Open3D nlohmann_json::nlohmann_json)
 # The dynamic filter reproduces numpy's float32 arithmetic exactly (consistency.cc): no FMA contraction.
 target_compile_options(igev_fusion PRIVATE -ffp-contract=off)

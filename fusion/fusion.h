@@ -43,6 +43,7 @@
 #include <string>
 #include <vector>
 
+#include "cluster/mpi_world.h"
 #include "fusion/fusion_input.h"
 #include "fusion/view_cache.h"
 #include "io/point_cloud.h"
@@ -184,7 +185,8 @@ struct FusionSummary {
   double mean_kept_ratio = 0;
   double seconds = 0;
   int passes = 0;  // full passes over the reprojections
-  ViewCacheStats cache;
+  ViewCacheStats cache;  // several ranks: counts summed over them, peaks of the largest
+  int num_ranks = 1;     // processes that shared the work (cluster/mpi_world.h)
 };
 
 struct FusionResult {
@@ -196,8 +198,14 @@ struct FusionResult {
 // If mask_dir is non-empty, writes <mask_dir>/<name>_geo.png and <name>_final.png (0/255, atomic)
 // per reference view. Throws igev::Error on invalid options and DataError on bad input that cannot
 // be skipped (e.g. no usable reference view).
+// With a `group` of several ranks (cluster/mpi_world.h; every rank calls this with the same input),
+// the reference views are split over the ranks (AssignByCost, by pixels x sources), each rank's
+// view cache holds only what its views need, the dynamic search's per-view counts are summed over
+// the ranks so that every rank takes the same steps, and rank 0 returns the cloud of a one-process
+// run, point for point and in its order (the other ranks an empty cloud); the summary is the same
+// on every rank. Rank 0 holds the whole cloud at the end, as one process does.
 FusionResult FuseDepthMaps(const FusionInput& input, const FusionOptions& options,
-                           const std::string& mask_dir = "");
+                           const std::string& mask_dir = "", cluster::ProcessGroup* group = nullptr);
 
 // JSON: options, chosen t, rounds, per-view kept counts, totals, cache statistics (atomic write).
 void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summary, const FusionOptions& options);
@@ -205,8 +213,9 @@ void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summar
 // Fuses and writes <output_dir>/fused.ply (or `ply_path` if given; binary PLY with x y z, normals,
 // RGB), <output_dir>/mask/, <output_dir>/fusion_summary.json and <output_dir>/fused_preview.png
 // (fusion/cloud_render.h; skipped with a warning if it cannot be rendered).
+// With a `group` of several ranks, only rank 0 writes these files (each rank writes its views' masks).
 FusionSummary RunFusion(const FusionInput& input, const FusionOptions& options, const std::string& output_dir,
-                        const std::string& ply_path = "");
+                        const std::string& ply_path = "", cluster::ProcessGroup* group = nullptr);
 
 const char* FusionModeName(FusionMode mode);
 FusionMode ParseFusionMode(const std::string& name);  // "dynamic" | "fixed"

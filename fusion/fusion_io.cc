@@ -49,7 +49,8 @@ void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summar
                 {"hits", summary.cache.hits},
                 {"evictions", summary.cache.evictions},
                 {"peak_bytes", summary.cache.peak_bytes},
-                {"peak_entries", summary.cache.peak_entries}};
+                {"peak_entries", summary.cache.peak_entries},
+                {"ranks", summary.num_ranks}};
   nlohmann::json views = nlohmann::json::array();
   for (const ViewFusionStats& v : summary.views) {
     nlohmann::json jv = {{"id", v.id}, {"name", v.name}, {"fused", v.fused}};
@@ -69,10 +70,11 @@ void WriteFusionSummaryJson(const std::string& path, const FusionSummary& summar
 }
 
 FusionSummary RunFusion(const FusionInput& input, const FusionOptions& options, const std::string& output_dir,
-                        const std::string& ply_path) {
+                        const std::string& ply_path, cluster::ProcessGroup* group) {
   THROW_CHECK(!output_dir.empty());
   CreateDirs(output_dir);
-  FusionResult result = FuseDepthMaps(input, options, JoinPath(output_dir, "mask"));
+  FusionResult result = FuseDepthMaps(input, options, JoinPath(output_dir, "mask"), group);
+  if (group != nullptr && group->rank() != 0) return result.summary;
   const std::string ply = ply_path.empty() ? JoinPath(output_dir, "fused.ply") : ply_path;
   io::WritePointCloudPly(ply, result.cloud);
   WriteFusionSummaryJson(JoinPath(output_dir, "fusion_summary.json"), result.summary, options);

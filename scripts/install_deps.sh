@@ -21,6 +21,7 @@ PACKAGES=(
   libcli11-dev            # command-line parsing
   libnanoflann-dev        # KD-trees for the DTU evaluation and fusion
   libembree-dev           # Embree 3 headers for the synthetic renderer (the library comes with Open3D)
+  openmpi-bin libopenmpi-dev  # MPI: `mpirun -n N igev_mvs depth|fuse` spreads views over ranks (cluster/)
   libjs-three             # three.js r111 (+ OrbitControls, PLYLoader), copied beside every report.html
   chromium                # headless browser of the report's browser test (report/browser_test)
   clang libclang-rt-14-dev  # libFuzzer + ASan/UBSan runtimes for the reader fuzz targets (scripts/fuzz.sh)

@@ -3,9 +3,8 @@
 #include <torch/torch.h>
 
 #include <algorithm>
-#include <fstream>
 #include <map>
-#include <nlohmann/json.hpp>
+#include <string>
 
 #include <opencv2/imgproc.hpp>
 
@@ -18,6 +17,7 @@
 #include "io/mvsnet_io.h"
 #include "mvs/igev_mvs.h"
 #include "mvs/pipeline/depth_outputs.h"
+#include "mvs/pipeline/depth_summary.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
 
@@ -62,9 +62,13 @@ torch::Tensor ToTensor(const Eigen::Matrix4d& m) {
 }  // namespace
 
 std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std::string& out_dir,
-                                                const DepthEstimatorOptions& options) {
+                                                const DepthEstimatorOptions& options, const DepthWorkShare& share) {
   THROW_CHECK(options.Check()) << "invalid depth-estimation options (weights given? num_views >= 2?)";
   if (!FileExists(options.weights)) THROW_DATA_ERROR(options.weights) << "weights file does not exist";
+  THROW_CHECK(share.num_ranks >= 1 && share.rank >= 0 && share.rank < share.num_ranks &&
+              (share.owner.empty() || share.owner.size() == scene.problems.size()))
+      << "invalid work share: rank " << share.rank << " of " << share.num_ranks << ", " << share.owner.size()
+      << " owners for " << scene.problems.size() << " problems";
   CreateDirs(out_dir);
   const int threads = core::SetNumThreads(options.num_threads);
   const torch::Device device(core::CheckDeviceName(options.device));
@@ -82,65 +86,34 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
   LOG_INFO << "IGEV-MVS: weights " << options.weights << ", " << options.iterations << " iterations, "
            << options.num_views << " views, device " << options.device << ", " << threads << " threads";
 
-  RemoveStaleTemporaries(out_dir);
-  io::WritePairFile(JoinPath(out_dir, "pair.txt"), scene.Pairs());
-
-  // Compute times and iteration counts of views an earlier run finished, from its summary, so that
-  // a resumed run still reports them (a damaged or missing summary only loses these figures).
-  struct EarlierFigures {
-    double seconds = 0;
-    int iterations_run = 0;
-  };
-  std::map<std::string, EarlierFigures> earlier_figures;
-  {
-    std::ifstream in(JoinPath(out_dir, "depth_summary.json"));
-    const nlohmann::json earlier = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-    if (earlier.is_object() && earlier.contains("views") && earlier["views"].is_array()) {
-      for (const nlohmann::json& v : earlier["views"]) {
-        if (!v.is_object() || !v.contains("name") || !v["name"].is_string()) continue;
-        EarlierFigures& figures = earlier_figures[v["name"].get<std::string>()];
-        if (v.contains("seconds") && v["seconds"].is_number()) figures.seconds = v["seconds"].get<double>();
-        if (v.contains("iterations_run") && v["iterations_run"].is_number_integer()) {
-          figures.iterations_run = v["iterations_run"].get<int>();
-        }
-      }
-    }
+  // Rank 0 prepares the folder before any rank writes into it: on a cluster the temporaries of
+  // live processes elsewhere would look stale to another node.
+  if (share.rank == 0) {
+    RemoveStaleTemporaries(out_dir);
+    io::WritePairFile(JoinPath(out_dir, "pair.txt"), scene.Pairs());
   }
+  if (share.barrier) share.barrier();
+
+  // Compute times and iteration counts of views an earlier run finished, from its summaries, so
+  // that a resumed run still reports them (a damaged or missing summary only loses these figures).
+  const std::map<std::string, ViewDepthResult> earlier_figures = ReadEarlierDepthFigures(out_dir);
+  const auto owned = [&](size_t i) { return share.owner.empty() || share.owner[i] == share.rank; };
 
   std::vector<ViewDepthResult> results;
   // The summary is rewritten (atomically) as each view finishes, before that view's depth map gets
   // its final name, so that a run killed after any depth map still has that view's figures for the
   // resumed run (which skips the view), and the final summary matches an uninterrupted run's.
+  const std::string summary_path = DepthSummaryPath(out_dir, share.rank, share.num_ranks);
   const auto write_summary = [&](const ViewDepthResult* in_progress) {
-    nlohmann::json summary;
-    summary["weights"] = options.weights;
-    summary["iterations"] = options.iterations;
-    summary["num_views"] = options.num_views;
-    summary["device"] = options.device;
-    summary["bf16"] = options.bf16;
-    summary["adaptive_threshold"] = options.adaptive_threshold;
-    summary["threads"] = threads;
-    for (const std::string& w : scene.warnings) summary["warnings"].push_back(w);
-    summary["views"] = nlohmann::json::array();
-    const auto add = [&](const ViewDepthResult& r) {
-      summary["views"].push_back({{"name", r.name},
-                                  {"status", r.status},
-                                  {"seconds", r.seconds},
-                                  {"iterations_run", r.iterations_run},
-                                  {"depth_min", r.depth_min},
-                                  {"depth_max", r.depth_max},
-                                  {"valid_fraction", r.valid_fraction},
-                                  {"mean_confidence", r.mean_confidence},
-                                  {"width", r.width},
-                                  {"height", r.height}});
-    };
-    for (const ViewDepthResult& r : results) add(r);
-    if (in_progress != nullptr) add(*in_progress);
-    WriteFileAtomically(JoinPath(out_dir, "depth_summary.json"),
-                        [&](std::ostream& o) { o << summary.dump(2) << "\n"; }, false);
+    WriteDepthSummary(summary_path, scene, options, threads, results, in_progress);
   };
-  ProgressReporter progress("depth", static_cast<int>(scene.problems.size()));
-  for (const MvsProblem& problem : scene.problems) {
+  int num_owned = 0;
+  for (size_t i = 0; i < scene.problems.size(); ++i) num_owned += owned(i) ? 1 : 0;
+  ProgressReporter progress(share.num_ranks > 1 ? "depth (rank " + std::to_string(share.rank) + "/" + std::to_string(share.num_ranks) + ")" : "depth",
+                            num_owned);
+  for (size_t problem_index = 0; problem_index < scene.problems.size(); ++problem_index) {
+    if (!owned(problem_index)) continue;
+    const MvsProblem& problem = scene.problems[problem_index];
     const MvsView& ref = scene.views[problem.ref];
     ViewDepthResult result;
     result.name = ref.name;

@@ -12,6 +12,7 @@
 // the others go on, and the summary lists it as failed.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -51,10 +52,22 @@ struct ViewDepthResult {
                                   // skipped view, the earlier run's summary's figure (0 if none)
 };
 
-// Runs every problem of `scene`; returns one result per problem (in order). Throws only for
-// problems that concern every view (weights missing or not loadable, bad options, output folder
-// not writable).
+// This process's share of the problems in a job of several processes (cluster/mpi_world.h). Rank 0
+// prepares the output folder (stale temporaries, pair.txt) and then all ranks meet at `barrier`;
+// each rank runs the problems it owns and keeps its summary in depth_summary.rank<r>.json
+// (depth_summary.h), which the caller merges. The default is one process that runs everything.
+struct DepthWorkShare {
+  int rank = 0;
+  int num_ranks = 1;
+  std::vector<int> owner;          // owning rank of each problem (empty: this process owns all)
+  std::function<void()> barrier;   // meeting point of all ranks (empty: none)
+};
+
+// Runs the problems of `scene` that `share` gives this process; returns one result per problem run
+// (in problem order). Throws only for problems that concern every view (weights missing or not
+// loadable, bad options, output folder not writable).
 std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std::string& out_dir,
-                                                const DepthEstimatorOptions& options);
+                                                const DepthEstimatorOptions& options,
+                                                const DepthWorkShare& share = {});
 
 }  // namespace igev::mvs

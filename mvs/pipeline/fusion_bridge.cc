@@ -24,8 +24,8 @@ bool ReadPfmSize(const std::string& path, int* width, int* height) {
 }  // namespace
 
 fusion::FusionInput BuildFusionInputFromOutputs(const MvsScene& scene, const std::string& out_dir,
-                                                bool use_confidence) {
-  RemoveStaleTemporaries(out_dir);  // fused.ply, masks and summaries of a killed fusion
+                                                bool use_confidence, bool remove_stale_temporaries) {
+  if (remove_stale_temporaries) RemoveStaleTemporaries(out_dir);  // fused.ply, masks and summaries of a killed fusion
   fusion::FusionInput input;
   std::vector<std::vector<int>> sources(scene.views.size());
   for (const MvsProblem& p : scene.problems) {

@@ -5,7 +5,8 @@
 
 namespace igev::core {
 
-// Sets LibTorch's intra-op thread count (at::set_num_threads). num_threads <= 0 means
+// Sets LibTorch's intra-op thread count (at::set_num_threads) and OpenBLAS's, when LibTorch's BLAS
+// is OpenBLAS, so that results depend on the count and not on the cores. num_threads <= 0 means
 // std::thread::hardware_concurrency(). Debian's LibTorch defaults to one thread, so every program
 // that runs a network should call this once at start-up. Returns the count now in effect.
 int SetNumThreads(int num_threads = 0);

@@ -1,10 +1,12 @@
-// Output checker of the resume test (tests/resume/resume_test.sh).
+// Output checker of the resume test (tests/resume/resume_test.sh) and the MPI test
+// (tests/cluster/mpirun_test.sh).
 //
 //   igev_resume_check parse DIR [--no-tmp]   every file under DIR with a final name must parse with its
 //                                            reader; with --no-tmp, a leftover "*.tmp.*" file is an error
 //   igev_resume_check compare REF DIR        the same set of final files; data files (PFM, PNG, JPG,
 //                                            COLMAP .bin, PLY, cam/pair .txt) byte-identical; JSON
 //                                            identical once timing fields are removed
+//     [--ignore KEY]...                      and once these keys are removed too
 // Prints one line per problem; exit status 0 if none, 1 otherwise, 2 on bad usage.
 #include <algorithm>
 #include <cstdio>
@@ -83,7 +85,11 @@ bool ParseFile(const std::string& path) {
 
 // Timing values differ between runs by nature; so does a view's status between a fresh run ("done")
 // and a resumed one ("skipped (exists)"). Everything else must match.
+// Keys given with --ignore (e.g. "cache": a job of several ranks loads more depth maps in all).
+std::set<std::string> g_ignored_keys;
+
 bool IsVolatileKey(const std::string& key) {
+  if (g_ignored_keys.count(key)) return true;
   for (const char* word : {"second", "time", "elapsed", "duration", "status", "per_view_s", "wall"}) {
     if (key.find(word) != std::string::npos) return true;
   }
@@ -189,11 +195,21 @@ int main(int argc, char** argv) {
     if (args.size() >= 2 && args[0] == "parse") {
       return Parse(args[1], args.size() > 2 && args[2] == "--no-tmp");
     }
-    if (args.size() == 3 && args[0] == "compare") return Compare(args[1], args[2]);
+    if (args.size() >= 3 && args[0] == "compare") {
+      for (size_t i = 3; i + 1 < args.size(); i += 2) {
+        if (args[i] != "--ignore") break;
+        g_ignored_keys.insert(args[i + 1]);
+      }
+      if ((args.size() - 3) != 2 * g_ignored_keys.size()) {
+        std::fprintf(stderr, "igev_resume_check: compare takes REF DIR [--ignore KEY]...\n");
+        return 2;
+      }
+      return Compare(args[1], args[2]);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "igev_resume_check: %s\n", e.what());
     return 1;
   }
-  std::fprintf(stderr, "usage: igev_resume_check parse DIR [--no-tmp] | compare REF DIR\n");
+  std::fprintf(stderr, "usage: igev_resume_check parse DIR [--no-tmp] | compare REF DIR [--ignore KEY]...\n");
   return 2;
 }
