@@ -188,8 +188,15 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "Whole job: images -> COLMAP -> depth -> fusion -> mesh");
   run->add_option("--images", images_dir, "Folder of input images (not <workspace>/images)")->required();
   run->add_option("--workspace", in.workspace, "Workspace to create/resume")->required();
-  run->add_option("--matcher", colmap_options.matcher, "exhaustive | sequential")
-      ->check(CLI::IsMember({"exhaustive", "sequential"}));
+  run->add_option("--matcher", colmap_options.matcher,
+                  "auto (exhaustive, vocab_tree from --large-scene images) | exhaustive | sequential | vocab_tree")
+      ->check(CLI::IsMember({"auto", "exhaustive", "sequential", "vocab_tree"}));
+  run->add_option("--mapper", colmap_options.mapper,
+                  "auto (incremental, hierarchical from --large-scene images) | incremental | hierarchical")
+      ->check(CLI::IsMember({"auto", "incremental", "hierarchical"}));
+  run->add_option("--large-scene", colmap_options.large_scene_images,
+                  "image count from which --matcher/--mapper auto choose vocab_tree / hierarchical")
+      ->check(CLI::PositiveNumber);
   run->add_option("--camera-model", colmap_options.camera_model, "COLMAP camera model for the images");
   run->add_option("--sift-max-image-size", colmap_options.sift_max_image_size, "SIFT extraction image size");
   run->add_option("--sfm-attempts", colmap_options.sfm_attempts,

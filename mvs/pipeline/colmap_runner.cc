@@ -102,8 +102,38 @@ void WriteModelChoice(const std::string& path, const std::vector<SparseModelSumm
 }  // namespace
 
 bool ColmapOptions::Check() const {
-  return !colmap_binary.empty() && (matcher == "exhaustive" || matcher == "sequential") && sift_max_image_size > 0 &&
-         sift_max_num_features > 0 && !camera_model.empty() && sfm_attempts >= 1;
+  return !colmap_binary.empty() &&
+         (matcher == "auto" || matcher == "exhaustive" || matcher == "sequential" || matcher == "vocab_tree") &&
+         (mapper == "auto" || mapper == "incremental" || mapper == "hierarchical") && large_scene_images >= 1 &&
+         hierarchical_leaf_images >= 2 && sift_max_image_size > 0 && sift_max_num_features > 0 &&
+         !camera_model.empty() && sfm_attempts >= 1;
+}
+
+std::string ResolveMatcher(const ColmapOptions& options, int num_images) {
+  if (options.matcher != "auto") return options.matcher;
+  return num_images >= options.large_scene_images ? "vocab_tree" : "exhaustive";
+}
+
+std::string ResolveMapper(const ColmapOptions& options, int num_images) {
+  if (options.mapper != "auto") return options.mapper;
+  return num_images >= options.large_scene_images ? "hierarchical" : "incremental";
+}
+
+int CountImageFiles(const std::string& dir) {
+  int count = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    std::string ext = it->path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    for (const char* known : {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".ppm", ".pgm"}) {
+      if (ext == known) {
+        ++count;
+        break;
+      }
+    }
+  }
+  return count;
 }
 
 int RunProcess(const std::vector<std::string>& argv, const std::string& log_path) {
@@ -198,7 +228,14 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
   CreateDirs(logs);
   CreateDirs(distorted);
   const std::string threads = std::to_string(options.num_threads);
-  const std::string matcher = options.matcher + "_matcher";
+  const int num_images = CountImageFiles(image_dir);
+  const std::string matcher = ResolveMatcher(options, num_images) + "_matcher";
+  const bool hierarchical = ResolveMapper(options, num_images) == "hierarchical";
+  const std::string mapper_step = hierarchical ? "hierarchical_mapper" : "mapper";
+  LOG_INFO << "COLMAP on " << num_images << " images: " << matcher << ", " << mapper_step
+           << (options.matcher == "auto" || options.mapper == "auto"
+                   ? " (auto: large-scene steps from " + std::to_string(options.large_scene_images) + " images)"
+                   : std::string());
   Timer total;
 
   const bool extract = options.overwrite || !StepDone(logs, "feature_extractor");
@@ -217,6 +254,18 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
                  options.single_camera ? "1" : "0", "--SiftExtraction.use_gpu", "0", "--SiftExtraction.num_threads",
                  threads, "--SiftExtraction.max_image_size", std::to_string(options.sift_max_image_size),
                  "--SiftExtraction.max_num_features", std::to_string(options.sift_max_num_features)});
+
+  // The vocabulary tree, from the scene's own descriptors: about 32 per visual word (COLMAP's
+  // default of 65,536 words wants some 2 million descriptors, more than a small scene has).
+  const std::string vocab_tree = JoinPath(distorted, "vocab_tree.bin");
+  if (matcher == "vocab_tree_matcher") {
+    const int64_t descriptors = static_cast<int64_t>(num_images) * options.sift_max_num_features / 2;
+    const int64_t words = std::clamp<int64_t>(descriptors / 32, 256, 65536);
+    RunColmapStep(logs, "vocab_tree_builder",
+                  {options.colmap_binary, "vocab_tree_builder", "--database_path", database, "--vocab_tree_path",
+                   vocab_tree, "--num_visual_words", std::to_string(words), "--branching",
+                   std::to_string(std::min<int64_t>(256, words))});
+  }
 
   // Matching + mapping, once into the usual layout or once per attempt into attempt_<k>/.
   const int attempts = options.sfm_attempts;
@@ -241,18 +290,26 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
       }
       LOG_INFO << "COLMAP matching + mapping, attempt " << attempt << " of " << attempts;
     }
-    RunColmapStep(logs, matcher + suffix,
-                  {options.colmap_binary, matcher, "--database_path", attempt_db, "--SiftMatching.use_gpu", "0",
-                   "--SiftMatching.num_threads", threads});
+    std::vector<std::string> match = {options.colmap_binary, matcher, "--database_path", attempt_db,
+                                      "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads", threads};
+    if (matcher == "vocab_tree_matcher") {
+      match.insert(match.end(), {"--VocabTreeMatching.vocab_tree_path", vocab_tree});
+    }
+    RunColmapStep(logs, matcher + suffix, match);
     // A mapper that runs again must not leave models of an earlier run beside its own.
-    if (!StepDone(logs, "mapper" + suffix)) {
+    if (!StepDone(logs, mapper_step + suffix)) {
       for (const std::string& model : ModelFolders(dir)) fs::remove_all(model);
     }
-    const std::vector<std::string> mapper = {options.colmap_binary, "mapper",     "--database_path",   attempt_db,
-                                             "--image_path",        image_dir,    "--output_path",     dir,
-                                             "--Mapper.num_threads", threads};
+    std::vector<std::string> mapper = {options.colmap_binary, mapper_step, "--database_path", attempt_db,
+                                       "--image_path",        image_dir,   "--output_path",   dir};
+    if (hierarchical) {
+      mapper.insert(mapper.end(), {"--num_workers", threads, "--leaf_max_num_images",
+                                   std::to_string(options.hierarchical_leaf_images)});
+    } else {
+      mapper.insert(mapper.end(), {"--Mapper.num_threads", threads});
+    }
     try {
-      RunColmapStep(logs, "mapper" + suffix, mapper);
+      RunColmapStep(logs, mapper_step + suffix, mapper);
     } catch (const Error& e) {
       // One attempt that builds no model (no good initial pair in its matches) is not the end when
       // others remain; without a marker, a rerun tries it again.
@@ -265,7 +322,7 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
   // The mapper may split a scene into several models, and attempts differ: keep the best one.
   const int chosen = ChooseSparseModel(candidates);
   if (chosen < 0) {
-    throw Error("COLMAP mapper registered no images from " + image_dir + " (see " + JoinPath(logs, "colmap_mapper*.log") +
+    throw Error("COLMAP mapper registered no images from " + image_dir + " (see " + JoinPath(logs, "colmap_" + mapper_step + "*.log") +
                 "): too few matches; try more overlapping images or the exhaustive matcher");
   }
   const SparseModelSummary& best = candidates[chosen];

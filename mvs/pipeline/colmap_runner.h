@@ -1,8 +1,13 @@
 // Runs the real COLMAP binary (Debian's colmap 3.8, CPU only) for the sparse part of the job:
-//   feature_extractor -> exhaustive_matcher | sequential_matcher -> mapper -> image_undistorter.
+//   feature_extractor -> exhaustive_matcher | sequential_matcher | (vocab_tree_builder ->
+//   vocab_tree_matcher) -> mapper | hierarchical_mapper -> image_undistorter.
+// Large scenes (ColmapOptions.large_scene_images and more) get the vocabulary-tree matcher, whose
+// tree COLMAP builds from the scene's own features (no download), and the hierarchical mapper,
+// which splits the scene into overlapping clusters, maps them in parallel and merges them.
 //
 // Workspace layout written (what COLMAP users recognise):
 //   <workspace>/sparse_distorted/database.db        SIFT features and matches
+//   <workspace>/sparse_distorted/vocab_tree.bin     the scene's vocabulary tree (vocab_tree matcher)
 //   <workspace>/sparse_distorted/0, 1, ...          mapper models (the largest is used)
 //   <workspace>/sparse_distorted/attempt_<k>/       with sfm_attempts > 1: attempt k's database (the
 //                                                   features copied, then matched) and mapper models;
@@ -22,7 +27,16 @@ namespace igev::mvs {
 
 struct ColmapOptions {
   std::string colmap_binary = "colmap";   // name on PATH or absolute path
-  std::string matcher = "exhaustive";     // "exhaustive" (small sets) or "sequential" (videos, rings)
+  // "exhaustive" (small sets), "sequential" (videos, rings), "vocab_tree" (large sets) or "auto":
+  // exhaustive below large_scene_images images, vocab_tree from there.
+  std::string matcher = "auto";
+  // "incremental" (COLMAP's mapper), "hierarchical" (hierarchical_mapper) or "auto": incremental
+  // below large_scene_images images, hierarchical from there.
+  std::string mapper = "auto";
+  // Exhaustive matching grows with the square of the image count (200 images: 19,900 pairs, about
+  // an hour of SIFT matching on 2 cores); from here "auto" switches to the large-scene steps.
+  int large_scene_images = 200;
+  int hierarchical_leaf_images = 500;     // hierarchical_mapper --leaf_max_num_images (COLMAP default)
   std::string camera_model = "SIMPLE_RADIAL";  // COLMAP's default for unknown cameras
   bool single_camera = true;              // all images from one camera (typical for a capture)
   int sift_max_image_size = 1600;         // SiftExtraction.max_image_size (COLMAP default 3200; CPU speed)
@@ -52,6 +66,13 @@ SparseModelSummary SummarizeSparseModel(const std::string& model_dir, int attemp
 // Index of the best candidate: the most registered images, then the most 3-D points, then the
 // lowest mean reprojection error; -1 if none registered an image.
 int ChooseSparseModel(const std::vector<SparseModelSummary>& candidates);
+
+// The matcher and mapper that `options` choose for a scene of `num_images` images ("auto" resolved).
+std::string ResolveMatcher(const ColmapOptions& options, int num_images);
+std::string ResolveMapper(const ColmapOptions& options, int num_images);
+
+// Image files (by extension) directly in `dir`.
+int CountImageFiles(const std::string& dir);
 
 // Runs the four steps on `image_dir`, writing into `workspace` (layout above). Throws igev::Error
 // naming the failed step, its exit code and the last lines of its log. Returns the path of the

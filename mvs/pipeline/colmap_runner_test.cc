@@ -51,6 +51,52 @@ TEST(SummarizeSparseModel, UnreadableFolderRegistersNothing) {
 // The demo scene (16 views, 320x240) through feature extraction, two matching + mapping attempts and
 // undistortion; then resumption, a one-attempt run on the same features, and the error for asking
 // several attempts of a database a one-attempt run has matched.
+TEST(ColmapOptions, AutoChoosesTheLargeSceneStepsFromTheThreshold) {
+  ColmapOptions options;
+  options.large_scene_images = 200;
+  EXPECT_EQ(ResolveMatcher(options, 199), "exhaustive");
+  EXPECT_EQ(ResolveMatcher(options, 200), "vocab_tree");
+  EXPECT_EQ(ResolveMapper(options, 199), "incremental");
+  EXPECT_EQ(ResolveMapper(options, 200), "hierarchical");
+  options.matcher = "sequential";
+  options.mapper = "incremental";
+  EXPECT_EQ(ResolveMatcher(options, 5000), "sequential");
+  EXPECT_EQ(ResolveMapper(options, 5000), "incremental");
+  options.matcher = "brute";
+  EXPECT_FALSE(options.Check());
+}
+
+// The large-scene steps on the demo scene (the threshold lowered to its 16 views): a vocabulary
+// tree built from its own features, the vocab-tree matcher and the hierarchical mapper in clusters
+// of at most 10 images, merged into one model that registers most views.
+TEST(RunColmapSparse, LargeSceneStepsBuildOneModel) {
+  if (!ColmapAvailable()) GTEST_SKIP() << "the colmap binary is not installed (Debian package colmap)";
+  const std::string dir = igev::testing::CreateTestDir("colmap_large");
+  synthetic::DemoSceneOptions scene;
+  scene.output_dir = JoinPath(dir, "scene");
+  scene.num_views = 16;
+  scene.width = 320;
+  scene.height = 240;
+  synthetic::GenerateDemoScene(scene);
+  const std::string images = JoinPath(scene.output_dir, "images");
+  EXPECT_EQ(CountImageFiles(images), 16);
+  const std::string ws = JoinPath(dir, "ws");
+  ColmapOptions options;
+  options.num_threads = 2;
+  options.sift_max_num_features = 2048;
+  options.large_scene_images = 10;
+  options.hierarchical_leaf_images = 10;
+  ASSERT_EQ(RunColmapSparse(images, ws, options), JoinPath(ws, "sparse"));
+  EXPECT_TRUE(FileExists(JoinPath(ws, "sparse_distorted/vocab_tree.bin")));
+  for (const char* step : {"vocab_tree_builder", "vocab_tree_matcher", "hierarchical_mapper"}) {
+    EXPECT_TRUE(FileExists(JoinPath(ws, std::string("logs/colmap_") + step + ".done"))) << step;
+  }
+  EXPECT_FALSE(FileExists(JoinPath(ws, "logs/colmap_exhaustive_matcher.done")));
+  const io::SparseModel undistorted = io::ReadSparseModel(JoinPath(ws, "sparse"));
+  EXPECT_GE(undistorted.images.size(), 12u) << "the merged hierarchical model registered too few of the 16 views";
+  EXPECT_GT(undistorted.points3D.size(), 500u);
+}
+
 TEST(RunColmapSparse, AttemptsAreKeptApartAndTheBestIsUndistorted) {
   if (!ColmapAvailable()) GTEST_SKIP() << "the colmap binary is not installed (Debian package colmap)";
   const std::string dir = igev::testing::CreateTestDir("colmap_attempts");
