@@ -31,6 +31,11 @@ int main(int argc, char** argv) {
                  "robust bounds enlarged by this fraction of their diagonal; points and vertices outside are "
                  "dropped (<0 = off)");
   app.add_option("--normal-neighbors", options.normal_neighbors, "k for normal estimation when the cloud has none");
+  app.add_option("--tile-points", options.tile_points,
+                 "mesh in tiles of at most this many points, each with its overlap (0: one solve); memory then "
+                 "follows the tile");
+  app.add_option("--tile-overlap", options.tile_overlap, "overlap of a tile on each side, x its longest side")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--threads", options.num_threads, "Poisson threads (0: all cores; default 1, OpenMP is slow on a busy machine)");
   CLI11_PARSE(app, argc, argv);
   return igev::apps::RunReportingErrors("igev_mesh", [&] {

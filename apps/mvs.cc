@@ -205,6 +205,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 20));
   run->add_flag("--no-mesh", no_mesh, "Stop after fusion");
   run->add_option("--mesh-depth", mesh_options.depth, "Poisson octree depth");
+  run->add_option("--mesh-tile-points", mesh_options.tile_points,
+                  "mesh in tiles of at most this many points (0: one Poisson solve); for large scenes");
   run->add_option("--mesh-trim", mesh_options.density_quantile, "Poisson density trimming quantile");
   AddSceneOptions(run, scene_options);
   AddDepthOptions(run, depth_options);

@@ -39,6 +39,14 @@ struct MeshingOptions {
   // whose spinning barriers made a depth-6 solve 16x slower (3.6 s -> 57 s) with 2 threads on a
   // loaded 2-core machine; use more on a dedicated machine.
   int num_threads = 1;
+  // Tiled meshing for clouds too large for one solve: > 0 splits the robust bounds into tiles of at
+  // most this many points (median splits along the longest side), solves each tile with its
+  // neighbourhood (tile_overlap x its longest side on every side) at the octree depth that gives the
+  // one-piece solve's finest cell, trims it by its own density quantile, and keeps the triangles
+  // whose centroid lies in the tile. Memory then follows the largest tile, not the cloud. Seams are
+  // not welded: the two sides' surfaces meet within about a cell. 0 = one solve.
+  size_t tile_points = 0;
+  double tile_overlap = 0.15;
 
   bool Check() const;
 };
@@ -50,7 +58,9 @@ struct MeshingStats {
   size_t poisson_triangles = 0;
   size_t vertices = 0;           // after trimming
   size_t triangles = 0;
-  double density_threshold = 0;  // densities below were trimmed
+  double density_threshold = 0;  // densities below were trimmed (one solve; tiles trim their own)
+  int tiles = 1;                 // Poisson solves
+  size_t largest_tile_points = 0;  // points in the largest solve (with its overlap)
   double seconds = 0;
 };
 

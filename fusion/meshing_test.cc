@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 #include <utility>
@@ -152,6 +153,38 @@ TEST(Meshing, EstimatesNormalsWhenMissing) {
   options.density_quantile = 0.01;
   const io::TriangleMesh mesh = MeshPointCloud(Sphere(3000, 1.0, Eigen::Vector3f::Zero(), false), options);
   ExpectNearSphere(mesh, 1.0, Eigen::Vector3f::Zero(), 0.06, 0.02);
+}
+
+// Tiles: the sphere split into at least 4 tiles gives a mesh on the sphere, within about a cell of
+// the one-piece mesh, and the largest solve holds far fewer points than the cloud.
+TEST(Meshing, TiledMeshMatchesTheOnePieceMesh) {
+  const double r = 1.0;
+  const Eigen::Vector3f c(0.5f, -0.25f, 2.0f);
+  const io::PointCloud cloud = Sphere(12000, r, c, true);
+  MeshingOptions options;
+  options.depth = 7;
+  // On a uniformly sampled sphere the density quantile trims arbitrary patches, differently per
+  // solve; without it the two meshes must cover the same surface.
+  options.density_quantile = 0;
+  MeshingStats one_stats, tiled_stats;
+  const io::TriangleMesh one = MeshPointCloud(cloud, options, &one_stats);
+  options.tile_points = 3000;
+  const io::TriangleMesh tiled = MeshPointCloud(cloud, options, &tiled_stats);
+  EXPECT_EQ(one_stats.tiles, 1);
+  EXPECT_GE(tiled_stats.tiles, 4);
+  EXPECT_LT(tiled_stats.largest_tile_points, cloud.size() * 3 / 4);
+  const double cell = 2 * r * 1.1 / 128;  // the one-piece cube / 2^depth (the sphere's bounds are 2r wide)
+  ExpectNearSphere(tiled, r, c, 0.03, 0.01);
+  // Each tiled vertex lies within 2 cells of a one-piece vertex, and the two cover the same area.
+  size_t far = 0;
+  for (const Eigen::Vector3f& v : tiled.vertices) {
+    float best = std::numeric_limits<float>::max();
+    for (const Eigen::Vector3f& w : one.vertices) best = std::min(best, (v - w).squaredNorm());
+    far += std::sqrt(best) > 2 * cell;
+  }
+  EXPECT_LT(far, tiled.vertices.size() / 100) << far << " of " << tiled.vertices.size() << " vertices are far";
+  EXPECT_NEAR(static_cast<double>(tiled.triangles.size()), static_cast<double>(one.triangles.size()),
+              0.1 * one.triangles.size());
 }
 
 TEST(Meshing, RunMeshingWritesPlyAndObj) {
