@@ -169,6 +169,7 @@ int main(int argc, char** argv) {
   FusionFlags fusion_flags;
   std::string images_dir;
   bool no_mesh = false;
+  std::string stop_after;
   report::WorkspaceReportOptions report_options;
 
   CLI::App* depth = app.add_subcommand("depth", "Depth maps for every view of a COLMAP workspace or a DTU scan");
@@ -184,6 +185,8 @@ int main(int argc, char** argv) {
   fuse->add_option("--out", in.out, "Folder of the depth outputs (default as for `depth`)");
   AddSceneOptions(fuse, scene_options);
   AddFusionOptions(fuse, fusion_flags, fusion_options);
+  fuse->add_option("--threads", fusion_options.num_threads, "Fusion threads per process (0: all cores)")
+      ->check(CLI::NonNegativeNumber);
 
   CLI::App* run = app.add_subcommand("run", "Whole job: images -> COLMAP -> depth -> fusion -> mesh");
   run->add_option("--images", images_dir, "Folder of input images (not <workspace>/images)")->required();
@@ -204,6 +207,10 @@ int main(int argc, char** argv) {
                   "3-D points, is kept (COLMAP's matches differ from run to run)")
       ->check(CLI::Range(1, 20));
   run->add_flag("--no-mesh", no_mesh, "Stop after fusion");
+  run->add_option("--stop-after", stop_after,
+                  "sparse | depth: stop after that stage (e.g. COLMAP here, then `mpirun ... igev_mvs depth` and "
+                  "`fuse` on a cluster)")
+      ->check(CLI::IsMember({"sparse", "depth"}));
   run->add_option("--mesh-depth", mesh_options.depth, "Poisson octree depth");
   run->add_option("--mesh-tile-points", mesh_options.tile_points,
                   "mesh in tiles of at most this many points (0: one Poisson solve); for large scenes");
@@ -243,6 +250,10 @@ int main(int argc, char** argv) {
       return EXIT_SUCCESS;
     }
     if (run->parsed()) {
+      if (cluster::World().size() > 1) {
+        throw Error("`igev_mvs run` runs in one process (COLMAP's steps are not split over ranks): run it with "
+                    "--stop-after sparse, then `mpirun -n N igev_mvs depth --workspace WS` and `... fuse`");
+      }
       Timer total;
       // Each stage's wall time, for the report (logs/run_times.json).
       std::vector<std::pair<std::string, double>> stage_times;
@@ -255,10 +266,20 @@ int main(int argc, char** argv) {
       LogHeading("1/4 COLMAP sparse reconstruction");
       mvs::RunColmapSparse(images_dir, in.workspace, colmap_options);
       stage_done("COLMAP sparse reconstruction");
+      if (stop_after == "sparse") {
+        report::RecordRunTimes(in.workspace, stage_times);
+        LOG_INFO << "Stopped after the sparse reconstruction (--stop-after sparse): " << JoinPath(in.workspace, "sparse");
+        return EXIT_SUCCESS;
+      }
       LogHeading("2/4 IGEV-MVS depth maps");
       const mvs::MvsScene scene = mvs::LoadColmapScene(in.workspace, scene_options);
       ReportDepthResults(mvs::RunDepthEstimation(scene, in.workspace, depth_options));
       stage_done("IGEV-MVS depth maps");
+      if (stop_after == "depth") {
+        report::RecordRunTimes(in.workspace, stage_times);
+        LOG_INFO << "Stopped after the depth maps (--stop-after depth): " << JoinPath(in.workspace, "depth_maps");
+        return EXIT_SUCCESS;
+      }
       LogHeading("3/4 Fusion");
       Fuse(scene, in.workspace, fusion_flags, /*real_scene=*/true, fusion_options);
       stage_done("fusion");
