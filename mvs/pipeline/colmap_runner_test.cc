@@ -51,6 +51,17 @@ TEST(SummarizeSparseModel, UnreadableFolderRegistersNothing) {
 // The demo scene (16 views, 320x240) through feature extraction, two matching + mapping attempts and
 // undistortion; then resumption, a one-attempt run on the same features, and the error for asking
 // several attempts of a database a one-attempt run has matched.
+// The demo scene (16 views, 320x240) rendered into <dir>/scene; returns its images folder.
+std::string RenderDemoImages(const std::string& dir) {
+  synthetic::DemoSceneOptions scene;
+  scene.output_dir = JoinPath(dir, "scene");
+  scene.num_views = 16;
+  scene.width = 320;
+  scene.height = 240;
+  synthetic::GenerateDemoScene(scene);
+  return JoinPath(scene.output_dir, "images");
+}
+
 TEST(ColmapOptions, AutoChoosesTheLargeSceneStepsFromTheThreshold) {
   ColmapOptions options;
   options.large_scene_images = 200;
@@ -72,13 +83,7 @@ TEST(ColmapOptions, AutoChoosesTheLargeSceneStepsFromTheThreshold) {
 TEST(RunColmapSparse, LargeSceneStepsBuildOneModel) {
   if (!ColmapAvailable()) GTEST_SKIP() << "the colmap binary is not installed (Debian package colmap)";
   const std::string dir = igev::testing::CreateTestDir("colmap_large");
-  synthetic::DemoSceneOptions scene;
-  scene.output_dir = JoinPath(dir, "scene");
-  scene.num_views = 16;
-  scene.width = 320;
-  scene.height = 240;
-  synthetic::GenerateDemoScene(scene);
-  const std::string images = JoinPath(scene.output_dir, "images");
+  const std::string images = RenderDemoImages(dir);
   EXPECT_EQ(CountImageFiles(images), 16);
   const std::string ws = JoinPath(dir, "ws");
   ColmapOptions options;
@@ -100,13 +105,7 @@ TEST(RunColmapSparse, LargeSceneStepsBuildOneModel) {
 TEST(RunColmapSparse, AttemptsAreKeptApartAndTheBestIsUndistorted) {
   if (!ColmapAvailable()) GTEST_SKIP() << "the colmap binary is not installed (Debian package colmap)";
   const std::string dir = igev::testing::CreateTestDir("colmap_attempts");
-  synthetic::DemoSceneOptions scene;
-  scene.output_dir = JoinPath(dir, "scene");
-  scene.num_views = 16;
-  scene.width = 320;
-  scene.height = 240;
-  synthetic::GenerateDemoScene(scene);
-  const std::string images = JoinPath(scene.output_dir, "images");
+  const std::string images = RenderDemoImages(dir);
   const std::string ws = JoinPath(dir, "ws");
 
   ColmapOptions options;

@@ -21,32 +21,9 @@ set -uo pipefail
 SYNTH=$1
 MVS=$2
 CHECK=$3
-SRC_DIR=${IGEV_SOURCE_DIR:-$(cd "$(dirname "$0")/../.." && pwd)}
-SHARED=${IGEV_SHARED_DIR:-$SRC_DIR/../shared}
-WEIGHTS=$SHARED/fixtures/igev_mvs/weights.ckpt
-if [ ! -f "$WEIGHTS" ]; then
-  if [ "${IGEV_REQUIRE_SHARED:-0}" = 1 ]; then echo "FAIL: missing $WEIGHTS" >&2; exit 1; fi
-  echo "SKIP: $WEIGHTS not found (set IGEV_SHARED_DIR)"; exit 77
-fi
-WORK=$(mktemp -d "${TMPDIR:-/tmp}/igev_resume_XXXXXX")
-cleanup() {
-  local pids
-  pids=$(jobs -p)
-  [ -n "$pids" ] && kill -9 $pids 2>/dev/null
-  if [ "${IGEV_KEEP_TEST_DIRS:-0}" = 1 ]; then echo "kept $WORK"; else rm -rf "$WORK"; fi
-}
-trap cleanup EXIT
-export IGEV_LOG_LEVEL=warning
-shopt -s nullglob globstar
-
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
-
-SCENE=$WORK/scene
-"$SYNTH" --kind demo --out "$SCENE" --views 8 --width 160 --height 128 --no-effects >"$WORK/synth.log" 2>&1 ||
-  { cat "$WORK/synth.log"; echo "FAIL: igev_synth"; exit 1; }
-DEPTH_ARGS=(depth --dtu "$SCENE" --weights "$WEIGHTS" --width 128 --height 96 --iters 1 --views 3 --threads 1)
-FUSE_ARGS=(fuse --dtu "$SCENE")
+NAME=resume
+# shellcheck source=tests/pipeline_test_lib.sh
+. "$(dirname "$0")/../pipeline_test_lib.sh"
 
 depth() { "$MVS" "${DEPTH_ARGS[@]}" --out "$1"; }
 fuse() { "$MVS" "${FUSE_ARGS[@]}" --out "$1"; }
