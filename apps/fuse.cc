@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     options.skip_bad_views = !strict;
     options.estimate_normals = !no_normals;
     options.max_cache_bytes = static_cast<int64_t>(cache_mib * (1 << 20));
-    fusion::SetFusionLimits(&options, /*real_scene=*/!workspace.empty(), limits);
+    fusion::SetFusionLimits(&options, /*colmap_workspace=*/!workspace.empty(), limits);
     THROW_CHECK(options.Check());
 
     fusion::FusionInput input;

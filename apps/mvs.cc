@@ -139,9 +139,9 @@ int ReportDepthResults(const std::vector<mvs::ViewDepthResult>& results) {
 }
 
 fusion::FusionSummary Fuse(const mvs::MvsScene& scene, const std::string& out, const FusionFlags& flags,
-                           bool real_scene, fusion::FusionOptions fusion_options) {
+                           bool colmap_workspace, fusion::FusionOptions fusion_options) {
   fusion_options.mode = fusion::ParseFusionMode(flags.mode);
-  fusion::SetFusionLimits(&fusion_options, real_scene, flags.limits);
+  fusion::SetFusionLimits(&fusion_options, colmap_workspace, flags.limits);
   if (flags.cache_mib >= 0) fusion_options.max_cache_bytes = static_cast<int64_t>(flags.cache_mib * (1 << 20));
   // Under mpirun the reference views are split over the ranks (fusion.h); rank 0 writes the files.
   cluster::ProcessGroup& world = cluster::World();
@@ -281,7 +281,7 @@ int main(int argc, char** argv) {
         return EXIT_SUCCESS;
       }
       LogHeading("3/4 Fusion");
-      Fuse(scene, in.workspace, fusion_flags, /*real_scene=*/true, fusion_options);
+      Fuse(scene, in.workspace, fusion_flags, /*colmap_workspace=*/true, fusion_options);
       stage_done("fusion");
       const std::string fused = JoinPath(in.workspace, "fused.ply");
       if (!no_mesh) {

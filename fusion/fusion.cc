@@ -54,10 +54,10 @@ bool FusionOptions::Check() const {
   return true;
 }
 
-void SetFusionLimits(FusionOptions* options, bool real_scene, const FusionLimits& given) {
+void SetFusionLimits(FusionOptions* options, bool colmap_workspace, const FusionLimits& given) {
   const FusionOptions authors;
-  const auto pick = [real_scene](double value, double real, double author) {
-    return !std::isnan(value) ? value : real_scene ? real : author;
+  const auto pick = [colmap_workspace](double value, double workspace_value, double author) {
+    return !std::isnan(value) ? value : colmap_workspace ? workspace_value : author;
   };
   options->dynamic_log_scale_min =
       pick(given.min_log_scale, RealSceneFusionDefaults::kMinLogScale, authors.dynamic_log_scale_min);

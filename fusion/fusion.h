@@ -153,8 +153,9 @@ struct FusionLimits {
   double min_texture = std::numeric_limits<double>::quiet_NaN();     // min_texture
 };
 // Sets dynamic_log_scale_min, dynamic_min_confidence and min_texture: to the given values where they
-// are not NaN, else to RealSceneFusionDefaults for a real scene, else to the authors' (-2, off, off).
-void SetFusionLimits(FusionOptions* options, bool real_scene, const FusionLimits& given);
+// are not NaN, else to RealSceneFusionDefaults for a COLMAP workspace (real photos), else (the
+// authors' DTU layout) to the authors' (-2, off, off).
+void SetFusionLimits(FusionOptions* options, bool colmap_workspace, const FusionLimits& given);
 
 struct ViewFusionStats {
   int id = -1;

@@ -448,7 +448,7 @@ TEST(Fusion, SearchFloorStopsTheLoosening) {
   FusionLimits given;
   given.min_confidence = 0.0;
   given.min_texture = 0.0;
-  SetFusionLimits(&options, /*real_scene=*/true, given);
+  SetFusionLimits(&options, /*colmap_workspace=*/true, given);
   EXPECT_EQ(options.dynamic_log_scale_min, RealSceneFusionDefaults::kMinLogScale);
   const FusionResult floored = FuseDepthMaps(input, options);
   EXPECT_GE(floored.summary.log_scale, -0.5);
@@ -459,12 +459,12 @@ TEST(Fusion, SearchFloorStopsTheLoosening) {
 
 TEST(Fusion, LimitsDefaultByInputAndYieldToGivenValues) {
   FusionOptions options;
-  SetFusionLimits(&options, /*real_scene=*/true, FusionLimits());
+  SetFusionLimits(&options, /*colmap_workspace=*/true, FusionLimits());
   EXPECT_EQ(options.dynamic_log_scale_min, -0.5);
   EXPECT_EQ(options.dynamic_min_confidence, 0.9);
   EXPECT_EQ(options.min_texture, 1.0);
   EXPECT_TRUE(options.UsesConfidence());
-  SetFusionLimits(&options, /*real_scene=*/false, FusionLimits());
+  SetFusionLimits(&options, /*colmap_workspace=*/false, FusionLimits());
   EXPECT_EQ(options.dynamic_log_scale_min, -2.0);
   EXPECT_EQ(options.dynamic_min_confidence, 0.0);
   EXPECT_EQ(options.min_texture, 0.0);
@@ -472,7 +472,7 @@ TEST(Fusion, LimitsDefaultByInputAndYieldToGivenValues) {
   FusionLimits given;
   given.min_log_scale = -1.0;
   given.min_confidence = 0.0;
-  SetFusionLimits(&options, /*real_scene=*/true, given);
+  SetFusionLimits(&options, /*colmap_workspace=*/true, given);
   EXPECT_EQ(options.dynamic_log_scale_min, -1.0);
   EXPECT_EQ(options.dynamic_min_confidence, 0.0);
   EXPECT_EQ(options.min_texture, 1.0);

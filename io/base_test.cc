@@ -1,6 +1,9 @@
 // Tests of io/base (checks, atomic files, progress formatting); registered by io/io.cmake.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -113,8 +116,15 @@ TEST(Progress, ReporterCountsSteps) {
   progress.Skip("b", "exists");
   progress.Step();
   EXPECT_EQ(progress.done(), 3);
+}
+
+TEST(Timer, MeasuresASleepAndRestarts) {
   Timer timer;
-  EXPECT_GE(timer.ElapsedSeconds(), 0.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  const double slept = timer.ElapsedSeconds();
+  EXPECT_GE(slept, 0.029);  // a steady clock never runs short of a sleep
+  timer.Restart();
+  EXPECT_LT(timer.ElapsedSeconds(), slept);
 }
 
 }  // namespace

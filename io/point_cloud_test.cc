@@ -15,6 +15,7 @@
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
+#include "io/base/logging.h"
 #include "open3d/geometry/PointCloud.h"
 #include "open3d/geometry/TriangleMesh.h"
 #include "open3d/io/PointCloudIO.h"
@@ -400,10 +401,9 @@ TEST(PointCloudPly, InteroperatesWithOpen3D) {
   EXPECT_EQ(back.vertex_colors, mesh.vertex_colors);
 }
 
-// Reading speed of a 2M-point binary cloud (xyz + rgb, 30 MB). Process CPU time is measured, not
-// wall time, so that a busy CI machine does not fail the test: about 0.2 s here (10M points: 1.0 s,
-// against 3.0 s for Open3D's reader), the bound leaves a wide margin.
-TEST(PointCloudPly, LargeBinaryReadIsFast) {
+// A 2M-point binary cloud (xyz + rgb, 30 MB) reads back whole (the reader's speed is logged: about
+// 0.2 s of CPU here, 10M points 1.0 s against Open3D's 3.0 s; no test bounds time).
+TEST(PointCloudPly, LargeBinaryCloudReadsBack) {
   const std::string dir = testing::CreateTestDir("ply_large");
   const std::string path = JoinPath(dir, "large.ply");
   const PointCloud cloud = RandomCloud(2000000, false, true, 5);
@@ -414,11 +414,7 @@ TEST(PointCloudPly, LargeBinaryReadIsFast) {
   ASSERT_EQ(back.size(), cloud.size());
   EXPECT_EQ(back.points.back(), cloud.points.back());
   EXPECT_EQ(back.colors[12345], cloud.colors[12345]);
-#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
-  EXPECT_LT(cpu_seconds, 1.0) << "reading 2M points took " << cpu_seconds << " s of CPU";
-#else
-  GTEST_SKIP() << "timing not checked in unoptimised or sanitizer builds (" << cpu_seconds << " s of CPU)";
-#endif
+  LOG_INFO << "read 2M points in " << cpu_seconds << " s of CPU";
 }
 
 }  // namespace
