@@ -36,14 +36,7 @@ bool BitwiseEqual(const cv::Mat& a, const cv::Mat& b) {
   return true;
 }
 
-void ExpectDataError(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "expected a DataError mentioning '" << needle << "'";
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using igev::testing::ExpectDataError;
 
 cv::Mat ParsePfm(const std::string& bytes) {
   std::istringstream in(bytes);

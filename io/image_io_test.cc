@@ -19,14 +19,7 @@
 namespace igev::io {
 namespace {
 
-void ExpectDataError(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "expected a DataError mentioning '" << needle << "'";
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using igev::testing::ExpectDataError;
 
 size_t CountFiles(const std::string& dir) {
   size_t n = 0;

@@ -42,14 +42,7 @@ std::string Replace(std::string text, const std::string& from, const std::string
   return text.replace(pos, from.size(), to);
 }
 
-void ExpectDataError(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "expected a DataError mentioning '" << needle << "'";
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using igev::testing::ExpectDataError;
 
 TEST(MvsnetCamera, ParsesAllBlocks) {
   const MvsnetCamera cam = ParseCam(kGoodCam);

@@ -25,14 +25,7 @@
 namespace igev::io {
 namespace {
 
-void ExpectDataError(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "expected a DataError mentioning '" << needle << "'";
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using igev::testing::ExpectDataError;
 
 PointCloud RandomCloud(size_t n, bool normals, bool colors, uint32_t seed) {
   std::mt19937 rng(seed);

@@ -21,6 +21,7 @@
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
 #include "stereo/core/winograd_conv.h"
+#include "tests/parity_testing.h"
 #include "tests/test_device.h"
 #include "tests/testing.h"
 
@@ -29,7 +30,9 @@ namespace {
 
 using TensorMap = std::map<std::string, torch::Tensor>;
 using testing::DeviceTol;
+using testing::ExpectClose;
 using testing::Host;
+using testing::MaxAbsDiff;
 using testing::TestOnCpu;
 
 // Tolerances: the CPU values are the parity bounds above. The CUDA values are 5x those. The port's
@@ -44,10 +47,6 @@ using testing::TestOnCpu;
 const double kTol = DeviceTol(1e-4, 5e-4);           // intermediates (relative) and index outputs (absolute)
 const double kTimmTol = DeviceTol(1e-5, 1e-4);       // the timm 0.5.4 variant; the variants differ by ~5e-4
 
-float MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) {
-  return (Host(a).to(torch::kFloat32) - Host(b).to(torch::kFloat32)).abs().max().item<float>();
-}
-
 // A fixture tensor on the test device (the network moves its inputs itself; the loss terms of the
 // training step need it).
 torch::Tensor Dev(const torch::Tensor& t) { return t.to(testing::TestDevice()); }
@@ -60,40 +59,11 @@ IGEVMVS LoadNet(const std::string& weights, const IGEVMVSOptions& options = IGEV
   return net;
 }
 
-// Largest diff/tolerance seen by ExpectClose in this process (printed by the tests as margin).
-double worst_ratio = 0.0;
-std::string worst_name;
-
-// Compares one traced intermediate (relative: tolerance abs_tol·max(1, max|expected|)) or output
-// (absolute) with the fixture.
-void ExpectClose(const std::string& name, const torch::Tensor& actual, const torch::Tensor& expected, double abs_tol,
-                 bool relative) {
-  ASSERT_TRUE(actual.defined()) << name << " was not produced";
-  ASSERT_EQ(actual.sizes(), expected.sizes()) << name;
-  const double scale = relative ? std::max(1.0, expected.abs().max().item<double>()) : 1.0;
-  const double diff = MaxAbsDiff(actual, expected);
-  if (diff / (abs_tol * scale) > worst_ratio) {
-    worst_ratio = diff / (abs_tol * scale);
-    worst_name = name;
-  }
-  EXPECT_LE(diff, abs_tol * scale) << name << ": max |diff| " << diff << " (tolerance " << abs_tol * scale << ")";
-}
-
-class IGEVMVSParity : public ::testing::Test {
+class IGEVMVSParity : public testing::ParityTest {
  protected:
   void SetUp() override {
-    IGEV_PREPARE_TEST_DEVICE();
-    core::SetNumThreads();
+    ParityTest::SetUp();
     core::EnableCachingCpuAllocator();
-    worst_ratio = 0.0;
-    worst_name.clear();
-  }
-  void TearDown() override {
-    if (!worst_name.empty()) {
-      std::cerr << "worst diff/tolerance " << worst_ratio << " at " << worst_name << " on "
-                << testing::TestDeviceName() << "\n";
-      RecordProperty("worst_ratio", std::to_string(worst_ratio) + " " + worst_name);
-    }
   }
 };
 

@@ -6,11 +6,12 @@
 #include "mvs/igev_mvs.h"
 #include "mvs/mvs_modules.h"
 #include "tests/testing.h"
+#include "tests/parity_testing.h"
 
 namespace igev::mvs {
 namespace {
 
-float MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<float>(); }
+using igev::testing::MaxAbsDiff;
 
 // A pinhole pair at 1/4 resolution: K with f = 40, centre (w/2, h/2); the source is translated
 // along x by `baseline` and slightly rotated.

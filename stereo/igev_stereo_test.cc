@@ -27,6 +27,7 @@
 #include "stereo/core/state_dict.h"
 #include "stereo/core/winograd_conv.h"
 #include "stereo/igev_stereo.h"
+#include "tests/parity_testing.h"
 #include "tests/test_device.h"
 #include "tests/testing.h"
 
@@ -36,7 +37,9 @@ namespace {
 using TensorMap = std::map<std::string, torch::Tensor>;
 namespace F = torch::nn::functional;
 using testing::DeviceTol;
+using testing::ExpectClose;
 using testing::Host;
+using testing::MaxAbsDiff;
 using testing::TestOnCpu;
 
 // CPU: the parity bounds above. CUDA: 5x. The port's CPU path already differs from the authors' CPU
@@ -50,17 +53,9 @@ using testing::TestOnCpu;
 const double kIntermediateTol = DeviceTol(1e-4, 5e-4);  // relative to max(1, max|x|)
 const double kDisparityTol = DeviceTol(1e-3, 5e-3);     // pixels
 
-double MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) {
-  return (Host(a).to(torch::kFloat64) - Host(b).to(torch::kFloat64)).abs().max().item<double>();
-}
-
 // A fixture tensor on the test device (the network moves its inputs itself; the loss terms of the
 // training step need it).
 torch::Tensor Dev(const torch::Tensor& t) { return t.to(testing::TestDevice()); }
-
-// Largest diff/tolerance seen by ExpectClose in this test (printed at its end as the margin).
-double worst_ratio = 0.0;
-std::string worst_name;
 
 std::string ShapeString(const torch::Tensor& t) {
   std::ostringstream s;
@@ -78,35 +73,7 @@ IGEVStereo LoadNet(const std::string& weights, const IGEVStereoOptions& options)
   return net;
 }
 
-void ExpectClose(const std::string& name, const torch::Tensor& actual, const torch::Tensor& expected, double tol,
-                 bool relative) {
-  ASSERT_TRUE(actual.defined()) << name << " was not produced";
-  ASSERT_EQ(actual.sizes(), expected.sizes()) << name;
-  const double scale = relative ? std::max(1.0, expected.abs().max().item<double>()) : 1.0;
-  const double diff = MaxAbsDiff(actual, expected);
-  if (diff / (tol * scale) > worst_ratio) {
-    worst_ratio = diff / (tol * scale);
-    worst_name = name;
-  }
-  EXPECT_LE(diff, tol * scale) << name << ": max |diff| " << diff << " (tolerance " << tol * scale << ")";
-}
-
-class IGEVStereoParity : public ::testing::Test {
- protected:
-  void SetUp() override {
-    IGEV_PREPARE_TEST_DEVICE();
-    core::SetNumThreads();
-    worst_ratio = 0.0;
-    worst_name.clear();
-  }
-  void TearDown() override {
-    if (!worst_name.empty()) {
-      std::cerr << "worst diff/tolerance " << worst_ratio << " at " << worst_name << " on "
-                << testing::TestDeviceName() << "\n";
-      RecordProperty("worst_ratio", std::to_string(worst_ratio) + " " + worst_name);
-    }
-  }
-};
+using IGEVStereoParity = testing::ParityTest;
 
 // ---- Structure (no weights needed, only the manifest).
 

@@ -43,16 +43,7 @@ std::string WritePng(const std::string& dir, const std::string& name, const cv::
   return path;
 }
 
-// Expects `fn` to throw a DataError whose message contains `needle`.
-template <typename Fn>
-void ExpectDataError(Fn fn, const std::string& needle) {
-  try {
-    fn();
-    ADD_FAILURE() << "no error (expected one naming " << needle << ")";
-  } catch (const DataError& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
+using igev::testing::ExpectDataError;
 
 size_t CountFiles(const std::string& dir) {
   if (!fs::exists(dir)) return 0;

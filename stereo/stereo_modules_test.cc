@@ -11,13 +11,12 @@
 #include "stereo/core/module_util.h"
 #include "stereo/stereo_modules.h"
 #include "tests/testing.h"
+#include "tests/parity_testing.h"
 
 namespace igev::stereo {
 namespace {
 
-double MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) {
-  return (a.to(torch::kFloat64) - b.to(torch::kFloat64)).abs().max().item<double>();
-}
+using igev::testing::MaxAbsDiff;
 
 TEST(InputPadder, SplitsLikeTheAuthorsSintelMode) {
   // Reference §7: KITTI 375×1242 → top 4, bottom 5, left 3, right 3.

@@ -8,6 +8,8 @@
 #include <mutex>
 #include <vector>
 
+#include "io/base/check.h"
+
 namespace igev::testing {
 namespace fs = std::filesystem;
 namespace {
@@ -68,6 +70,15 @@ std::string CreateTestDir(const std::string& name) {
   std::lock_guard<std::mutex> lock(mutex);
   DirsToRemove().push_back(dir.string());
   return dir.string();
+}
+
+void ExpectDataError(const std::function<void()>& f, const std::string& needle) {
+  try {
+    f();
+    ADD_FAILURE() << "expected a DataError mentioning '" << needle << "'";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace igev::testing

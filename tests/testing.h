@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <string>
 
 namespace igev::testing {
@@ -24,6 +25,9 @@ std::string CreateTestDir(const std::string& name);
 // True when the shared folder must be present (IGEV_REQUIRE_SHARED=1, set by .ci/run): a missing
 // fixture then fails the test instead of skipping it.
 bool SharedRequired();
+
+// Expects `f` to throw igev::DataError whose message contains `needle` (a file name, a problem).
+void ExpectDataError(const std::function<void()>& f, const std::string& needle);
 
 }  // namespace igev::testing
 

@@ -14,11 +14,12 @@
 #include "stereo/core/winograd_conv.h"
 #include "tests/test_device.h"
 #include "tests/testing.h"
+#include "tests/parity_testing.h"
 
 namespace igev::core {
 namespace {
 
-float MaxAbsDiff(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<float>(); }
+using igev::testing::MaxAbsDiff;
 
 TEST(FastOps, CatChannelsEqualsCat) {
   const auto cl = torch::MemoryFormat::ChannelsLast;
