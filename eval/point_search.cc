@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "io/base/check.h"
+#include "io/base/parallel.h"
 
 namespace igev::eval {
 namespace {
@@ -173,32 +174,12 @@ void ParallelForChunks(size_t n, int num_threads, size_t chunk,
   if (n == 0) return;
   chunk = std::max<size_t>(1, chunk);
   const size_t num_chunks = (n + chunk - 1) / chunk;
-  const size_t threads = std::min<size_t>(std::max(1, num_threads), num_chunks);
-  if (threads == 1) {
+  if (std::min<size_t>(std::max(1, num_threads), num_chunks) == 1) {
     fn(0, n);
     return;
   }
-  std::atomic<size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    try {
-      while (true) {
-        const size_t c = next.fetch_add(1);
-        if (c >= num_chunks) break;
-        fn(c * chunk, std::min(n, (c + 1) * chunk));
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-      next = num_chunks;  // stop handing out work
-    }
-  };
-  std::vector<std::thread> pool;
-  for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ParallelFor(static_cast<int>(num_chunks), num_threads,
+              [&](int c, int) { fn(c * chunk, std::min(n, (static_cast<size_t>(c) + 1) * chunk)); });
 }
 
 std::vector<uint32_t> GreedyRadiusThinning(const std::vector<Eigen::Vector3d>& points, double radius,
