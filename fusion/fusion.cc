@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <thread>
 #include <unordered_map>
 
@@ -238,8 +239,15 @@ void Fuser::Prepare() {
     stats_[i].id = view.id;
     stats_[i].name = view.name;
   }
-  ProgressReporter progress("fusion: checking view", n);
-  for (int i = 0; i < n; ++i) {
+  // Several ranks check a share each (round robin: the loads are what costs) and then share what
+  // they found, so that every rank prepares the same views, references and sources.
+  const int rank = group_ != nullptr ? group_->rank() : 0;
+  const int ranks = group_ != nullptr ? group_->size() : 1;
+  constexpr int kFields = 5;  // usable, depth width, depth height, camera width, camera height
+  std::vector<int64_t> checked(static_cast<size_t>(kFields) * n, 0);
+  std::string problems;       // "<index>\t<problem>\n" of the views this rank skipped
+  ProgressReporter progress("fusion: checking view", (n - rank + ranks - 1) / ranks);
+  for (int i = rank; i < n; i += ranks) {
     const FusionView& view = input_.views[i];
     std::string problem;
     try {
@@ -263,6 +271,8 @@ void Fuser::Prepare() {
       stats_[i].width = maps->depth.cols;
       stats_[i].height = maps->depth.rows;
       views_[i].usable = true;
+      const int64_t fields[kFields] = {1, maps->depth.cols, maps->depth.rows, cam_w, cam_h};
+      std::copy(fields, fields + kFields, checked.begin() + static_cast<size_t>(kFields) * i);
     } catch (const DataError& e) {
       if (!options_.skip_bad_views) throw;
       problem = e.what();
@@ -270,9 +280,31 @@ void Fuser::Prepare() {
     if (!problem.empty()) {
       LOG_WARNING << "Skipping view " << view.name << ": " << problem;
       stats_[i].skipped = problem;
+      std::replace(problem.begin(), problem.end(), '\n', ' ');
+      problems += std::to_string(i) + "\t" + problem + "\n";
       progress.Skip(view.name, "bad input");
     } else {
       progress.Step(view.name);
+    }
+  }
+  if (group_ != nullptr) {
+    group_->AllreduceSum(&checked);
+    std::string all_problems;
+    for (const std::string& part : group_->GatherStrings(problems, 0)) all_problems += part;
+    std::istringstream lines(group_->Broadcast(all_problems, 0));
+    for (std::string line; std::getline(lines, line);) {
+      const size_t tab = line.find('\t');
+      stats_[std::stoi(line.substr(0, tab))].skipped = line.substr(tab + 1);
+    }
+    for (int i = 0; i < n; ++i) {
+      const int64_t* f = checked.data() + static_cast<size_t>(kFields) * i;
+      if (i % ranks == rank || f[0] == 0) continue;
+      // Checked by another rank, which built this camera without error.
+      views_[i].camera = MakeFusionCamera(input_.views[i].camera, static_cast<int>(f[3]), static_cast<int>(f[4]),
+                                          static_cast<int>(f[1]), static_cast<int>(f[2]));
+      stats_[i].width = static_cast<int>(f[1]);
+      stats_[i].height = static_cast<int>(f[2]);
+      views_[i].usable = true;
     }
   }
 

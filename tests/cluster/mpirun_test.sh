@@ -13,6 +13,7 @@
 #   kill        SIGKILL one rank once a depth map exists: mpirun ends the job, every file under a
 #               final name parses; mpirun -n 2 depth + fuse again finish the views and equal the
 #               reference, with no temporary or per-rank summary left
+#   bad view    a truncated depth map: fusion on 2 ranks skips it as one process does, same outputs
 # Open MPI refuses to start as root unless told; CI runs as root, so the two variables are set.
 # Exit status: 0 pass, 1 failure, 77 skipped (no ../shared fixtures; an error with IGEV_REQUIRE_SHARED=1).
 set -uo pipefail
@@ -91,6 +92,29 @@ if [ "$killed" = 1 ]; then
   fi
 else
   fail "kill: the job finished before a rank could be killed (rc $launcher_rc)"
+fi
+
+# 4. A damaged depth map: fusion on two ranks skips it as one process does (the rank that checks the
+#    view tells the others), with the same cloud and summary.
+if [ -d "$WORK/ranks2" ]; then
+  for d in bad1 bad2; do
+    cp -r "$WORK/ranks2" "$WORK/$d"
+    rm -f "$WORK/$d"/fused.ply "$WORK/$d"/fusion_summary.json
+    head -c 40 "$WORK/ranks2/depth_maps/00000003.pfm" >"$WORK/$d/depth_maps/00000003.pfm"
+  done
+  if "$MVS" "${FUSE_ARGS[@]}" --out "$WORK/bad1" >"$WORK/bad.log" 2>&1 &&
+     on_ranks 2 "$MVS" "${FUSE_ARGS[@]}" --out "$WORK/bad2" >>"$WORK/bad.log" 2>&1; then
+    for d in bad1 bad2; do
+      grep -q "\"skipped\": \"$WORK/$d/depth_maps/00000003.pfm: truncated" "$WORK/$d/fusion_summary.json" ||
+        fail "bad view: $d's summary does not say why 00000003 was skipped"
+    done
+    cmp -s "$WORK/bad1/fused.ply" "$WORK/bad2/fused.ply" || fail "bad view: fused.ply differs between 1 and 2 ranks"
+    # The skip messages name each run's own folder; everything else must match.
+    "$CHECK" compare "$WORK/bad1" "$WORK/bad2" --ignore cache --ignore skipped ||
+      fail "bad view: outputs differ between 1 and 2 ranks"
+  else
+    cat "$WORK/bad.log"; fail "bad view: fusion failed"
+  fi
 fi
 
 echo "mpirun test: $failures failures, $(( $(date +%s) - start )) s"
