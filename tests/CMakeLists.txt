@@ -3,8 +3,6 @@ target_include_directories(igev_test_main PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(igev_test_main PUBLIC GTest::gtest igev_base)
 # Hostile input and interruptions: fuzz regression replay, resume test and the MPI test; the libFuzzer targets
 # themselves only with -DFUZZING_ENABLED=ON (clang, scripts/fuzz.sh).
-foreach(dir fuzz resume cluster)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+add_subdirectory(fuzz)
+add_subdirectory(resume)
+add_subdirectory(cluster)
