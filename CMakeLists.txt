@@ -3,6 +3,7 @@
 # Library graph (dependencies point one way):
 #   igev_base (io/base, std only) <- igev_checkpoint (io/checkpoint, std only)
 #   igev_base <- igev_io (io/, OpenCV, Eigen, Open3D)      <- igev_fusion (fusion/) <- igev_eval (eval/)
+#   igev_io <- igev_synthetic (synthetic/, Embree through Open3D): rendered scenes with ground truth
 #   igev_checkpoint <- igev_core (stereo/core, LibTorch)   <- igev_stereo_net (stereo/), igev_mvs_net (mvs/)
 #   pipelines (mvs/pipeline, stereo/app) join the two worlds; apps/ link everything.
 #   igev_cluster (cluster/, MPI or a group of one, std only) <- apps/.
@@ -79,6 +80,11 @@ if(TESTS_ENABLED)
 endif()
 
 add_subdirectory(io)
+if(NOT IGEV_NETWORK_ONLY)
+  # igev_synthetic: procedural scenes rendered with exact ground truth (training data, demo, tests);
+  # before mvs/ and stereo/, whose tests and training link it where it exists.
+  add_subdirectory(synthetic)
+endif()
 add_subdirectory(stereo)
 add_subdirectory(mvs)
 if(NOT IGEV_NETWORK_ONLY)

@@ -80,7 +80,7 @@ if(TARGET igev_align)
   set_target_properties(igev_align_app PROPERTIES OUTPUT_NAME igev_align)
 endif()
 
-# igev_synth: renders the synthetic MVS / stereo training sets and the demo scene (io/synthetic).
+# igev_synth: renders the synthetic MVS / stereo training sets and the demo scene (synthetic).
 if(TARGET igev_synthetic)
   igev_add_executable(NAME igev_synth SRCS synth.cc LINK_LIBS igev_synthetic igev_app_common)
 endif()

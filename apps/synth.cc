@@ -1,4 +1,4 @@
-// igev_synth: renders synthetic data sets with exact ground truth (io/synthetic/datasets.h).
+// igev_synth: renders synthetic data sets with exact ground truth (synthetic/datasets.h).
 //
 //   igev_synth --kind demo --out demo                         # the whole-pipeline demo scene (seconds)
 //   igev_synth --kind mvs --out synth_mvs --num-scenes 50      # DTU training layout (Rectified/, Cameras_1/, ...)
@@ -13,7 +13,7 @@
 #include <iostream>
 
 #include "apps/app_util.h"
-#include "io/synthetic/datasets.h"
+#include "synthetic/datasets.h"
 
 int main(int argc, char** argv) {
   using namespace igev::synthetic;

@@ -36,6 +36,3 @@ igev_add_test(NAME io_middlebury_calib_test CTEST_NAME io/middlebury_calib_test 
   LINK_LIBS igev_io LABELS data)
 igev_add_test(NAME io_multibaseline_test CTEST_NAME io/multibaseline_test SRCS multibaseline_test.cc
   LINK_LIBS igev_io LABELS data)
-
-# igev_synthetic: procedural scenes rendered with exact ground truth (training data, demo, tests).
-add_subdirectory(synthetic)

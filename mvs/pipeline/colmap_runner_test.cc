@@ -11,7 +11,7 @@
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/colmap_model.h"
-#include "io/synthetic/datasets.h"
+#include "synthetic/datasets.h"
 #include "tests/testing.h"
 
 namespace igev::mvs {

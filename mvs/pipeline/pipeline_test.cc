@@ -20,7 +20,7 @@
 #include "io/depth_io.h"
 #include "io/image_io.h"
 #include "io/point_cloud.h"
-#include "io/synthetic/datasets.h"
+#include "synthetic/datasets.h"
 #include "mvs/pipeline/depth_estimator.h"
 #include "mvs/pipeline/depth_outputs.h"
 #include "mvs/pipeline/fusion_bridge.h"

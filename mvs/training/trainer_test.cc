@@ -14,7 +14,7 @@
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
-#include "io/synthetic/datasets.h"
+#include "synthetic/datasets.h"
 #include "mvs/igev_mvs.h"
 #include "mvs/training/dtu_dataset.h"
 #include "mvs/training/random.h"

@@ -5,7 +5,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "io/synthetic/random.h"
+#include "synthetic/random.h"
 
 namespace igev::synthetic {
 

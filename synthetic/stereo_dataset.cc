@@ -12,9 +12,9 @@
 #include "io/base/progress.h"
 #include "io/depth_io.h"
 #include "io/image_io.h"
-#include "io/synthetic/dataset_util.h"
-#include "io/synthetic/datasets.h"
-#include "io/synthetic/ground_truth.h"
+#include "synthetic/dataset_util.h"
+#include "synthetic/datasets.h"
+#include "synthetic/ground_truth.h"
 
 namespace igev::synthetic {
 namespace {

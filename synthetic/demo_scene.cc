@@ -12,16 +12,16 @@
 #include "io/depth_io.h"
 #include "io/image_io.h"
 #include "io/point_cloud.h"
-#include "io/synthetic/dataset_util.h"
-#include "io/synthetic/datasets.h"
-#include "io/synthetic/ground_truth.h"
+#include "synthetic/dataset_util.h"
+#include "synthetic/datasets.h"
+#include "synthetic/ground_truth.h"
 
 namespace igev::synthetic {
 namespace {
 
 using internal::Format;
 
-constexpr char kReadme[] = R"(Synthetic demo scene rendered by igev_synth (io/synthetic), with exact ground truth.
+constexpr char kReadme[] = R"(Synthetic demo scene rendered by igev_synth (synthetic), with exact ground truth.
 
 images/%08d.jpg        input images: a COLMAP image folder and the DTU test layout at once
 cams/%08d_cam.txt      true cameras, MVSNet format: world-to-camera extrinsic, K of the image with pixel

@@ -1,4 +1,4 @@
-#include "io/synthetic/texture.h"
+#include "synthetic/texture.h"
 
 #include <algorithm>
 #include <array>

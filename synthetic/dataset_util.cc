@@ -1,4 +1,4 @@
-#include "io/synthetic/dataset_util.h"
+#include "synthetic/dataset_util.h"
 
 #include <algorithm>
 #include <cstdio>

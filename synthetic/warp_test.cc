@@ -8,9 +8,9 @@
 #include <gtest/gtest.h>
 
 #include "io/base/logging.h"
-#include "io/synthetic/camera_effects.h"
-#include "io/synthetic/ground_truth.h"
-#include "io/synthetic/renderer.h"
+#include "synthetic/camera_effects.h"
+#include "synthetic/ground_truth.h"
+#include "synthetic/renderer.h"
 
 namespace igev::synthetic {
 namespace {

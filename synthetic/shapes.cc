@@ -1,4 +1,4 @@
-#include "io/synthetic/shapes.h"
+#include "synthetic/shapes.h"
 
 #include <Eigen/Geometry>
 

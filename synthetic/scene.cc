@@ -1,4 +1,4 @@
-#include "io/synthetic/scene.h"
+#include "synthetic/scene.h"
 
 #include <algorithm>
 #include <cmath>

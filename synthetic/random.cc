@@ -1,4 +1,4 @@
-#include "io/synthetic/random.h"
+#include "synthetic/random.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "io/synthetic/renderer.h"
+#include "synthetic/renderer.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "io/base/check.h"
-#include "io/synthetic/embree_api.h"
+#include "synthetic/embree_api.h"
 
 namespace igev::synthetic {
 namespace {

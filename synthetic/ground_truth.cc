@@ -1,4 +1,4 @@
-#include "io/synthetic/ground_truth.h"
+#include "synthetic/ground_truth.h"
 
 #include <algorithm>
 #include <cmath>

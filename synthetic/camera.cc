@@ -1,4 +1,4 @@
-#include "io/synthetic/camera.h"
+#include "synthetic/camera.h"
 
 #include <cmath>
 

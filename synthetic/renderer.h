@@ -24,8 +24,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "io/synthetic/camera.h"
-#include "io/synthetic/scene.h"
+#include "synthetic/camera.h"
+#include "synthetic/scene.h"
 
 namespace igev::synthetic {
 

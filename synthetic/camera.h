@@ -13,7 +13,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "io/synthetic/random.h"
+#include "synthetic/random.h"
 
 namespace igev::synthetic {
 

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "io/mvsnet_io.h"
-#include "io/synthetic/camera.h"
+#include "synthetic/camera.h"
 
 namespace igev::synthetic::internal {
 

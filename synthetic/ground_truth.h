@@ -9,8 +9,8 @@
 
 #include "io/mvsnet_io.h"
 #include "io/point_cloud.h"
-#include "io/synthetic/camera.h"
-#include "io/synthetic/scene.h"
+#include "synthetic/camera.h"
+#include "synthetic/scene.h"
 
 namespace igev::synthetic {
 

@@ -1,6 +1,6 @@
 // Depth exactness of the ray-casting renderer against analytic surfaces, its speed, and the table-top
 // scenes' backdrop walls.
-#include "io/synthetic/renderer.h"
+#include "synthetic/renderer.h"
 
 #include <cmath>
 

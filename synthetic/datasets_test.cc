@@ -10,7 +10,7 @@
 #include "io/depth_io.h"
 #include "io/image_io.h"
 #include "io/mvsnet_io.h"
-#include "io/synthetic/datasets.h"
+#include "synthetic/datasets.h"
 #include "tests/testing.h"
 
 namespace igev::synthetic {

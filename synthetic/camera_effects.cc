@@ -1,4 +1,4 @@
-#include "io/synthetic/camera_effects.h"
+#include "synthetic/camera_effects.h"
 
 #include <algorithm>
 #include <cmath>

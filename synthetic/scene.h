@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "io/synthetic/random.h"
-#include "io/synthetic/shapes.h"
-#include "io/synthetic/texture.h"
+#include "synthetic/random.h"
+#include "synthetic/shapes.h"
+#include "synthetic/texture.h"
 
 namespace igev::synthetic {
 

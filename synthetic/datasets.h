@@ -39,11 +39,11 @@
 #include <cstdint>
 #include <string>
 
-#include "io/synthetic/camera.h"
-#include "io/synthetic/camera_effects.h"
-#include "io/synthetic/renderer.h"
-#include "io/synthetic/scene.h"
-#include "io/synthetic/texture.h"
+#include "synthetic/camera.h"
+#include "synthetic/camera_effects.h"
+#include "synthetic/renderer.h"
+#include "synthetic/scene.h"
+#include "synthetic/texture.h"
 
 namespace igev::synthetic {
 

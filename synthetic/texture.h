@@ -15,7 +15,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "io/synthetic/random.h"
+#include "synthetic/random.h"
 
 namespace igev::synthetic {
 

@@ -9,8 +9,8 @@
 #include "io/base/logging.h"
 #include "io/depth_io.h"
 #include "io/image_io.h"
-#include "io/synthetic/datasets.h"
-#include "io/synthetic/scene.h"
+#include "synthetic/datasets.h"
+#include "synthetic/scene.h"
 #include "tests/testing.h"
 
 namespace igev::synthetic {
