@@ -30,6 +30,7 @@
 #include "mvs/pipeline/distributed_depth.h"
 #include "mvs/pipeline/fusion_bridge.h"
 #include "mvs/pipeline/mvs_scene.h"
+#include "mvs/pipeline/reconstruction.h"
 #include "report/html.h"
 #include "report/report.h"
 #include "report/report_flags.h"
@@ -138,21 +139,14 @@ int ReportDepthResults(const std::vector<mvs::ViewDepthResult>& results) {
   return failed;
 }
 
-fusion::FusionSummary Fuse(const mvs::MvsScene& scene, const std::string& out, const FusionFlags& flags,
-                           bool colmap_workspace, fusion::FusionOptions fusion_options) {
+// The fusion options of the flags: mode, the limits (a COLMAP workspace gets the real-scene ones
+// unless given), the cache size.
+fusion::FusionOptions ResolveFusionOptions(const FusionFlags& flags, bool colmap_workspace,
+                                           fusion::FusionOptions fusion_options) {
   fusion_options.mode = fusion::ParseFusionMode(flags.mode);
   fusion::SetFusionLimits(&fusion_options, colmap_workspace, flags.limits);
   if (flags.cache_mib >= 0) fusion_options.max_cache_bytes = static_cast<int64_t>(flags.cache_mib * (1 << 20));
-  // Under mpirun the reference views are split over the ranks (fusion.h); rank 0 writes the files.
-  cluster::ProcessGroup& world = cluster::World();
-  const fusion::FusionInput input = mvs::BuildFusionInputFromOutputs(scene, out, fusion_options.UsesConfidence(),
-                                                                     /*remove_stale_temporaries=*/world.rank() == 0);
-  if (input.views.empty()) throw Error("no depth maps in " + out + " to fuse (run `igev_mvs depth` first)");
-  const fusion::FusionSummary summary = fusion::RunFusion(input, fusion_options, out, "", &world);
-  if (world.rank() == 0) {
-    LOG_INFO << "fused cloud: " << summary.num_points << " points -> " << JoinPath(out, "fused.ply");
-  }
-  return summary;
+  return fusion_options;
 }
 
 }  // namespace
@@ -240,7 +234,9 @@ int main(int argc, char** argv) {
     }
     if (fuse->parsed()) {
       const mvs::MvsScene scene = LoadScene(in, scene_options);
-      Fuse(scene, OutDir(in), fusion_flags, in.dtu.empty(), fusion_options);
+      // Under mpirun the reference views are split over the ranks (fusion.h); rank 0 writes the files.
+      mvs::FuseDepthOutputs(scene, OutDir(in), ResolveFusionOptions(fusion_flags, in.dtu.empty(), fusion_options),
+                            &cluster::World());
       return EXIT_SUCCESS;
     }
     if (report_cmd->parsed()) {
@@ -255,46 +251,26 @@ int main(int argc, char** argv) {
                     "--stop-after sparse, then `mpirun -n N igev_mvs depth --workspace WS` and `... fuse`");
       }
       Timer total;
-      // Each stage's wall time, for the report (logs/run_times.json).
-      std::vector<std::pair<std::string, double>> stage_times;
-      Timer stage;
-      const auto stage_done = [&](const std::string& name) {
-        stage_times.push_back({name, stage.ElapsedSeconds()});
-        stage.Restart();
-      };
       ResolveWeights(depth_options);
-      LogHeading("1/4 COLMAP sparse reconstruction");
-      mvs::RunColmapSparse(images_dir, in.workspace, colmap_options);
-      stage_done("COLMAP sparse reconstruction");
-      if (stop_after == "sparse") {
-        report::RecordRunTimes(in.workspace, stage_times);
-        LOG_INFO << "Stopped after the sparse reconstruction (--stop-after sparse): " << JoinPath(in.workspace, "sparse");
+      mvs::ReconstructionOptions job;
+      job.images_dir = images_dir;
+      job.workspace = in.workspace;
+      job.colmap = colmap_options;
+      job.scene = scene_options;
+      job.depth = depth_options;
+      job.fusion = ResolveFusionOptions(fusion_flags, /*colmap_workspace=*/true, fusion_options);
+      job.mesh = mesh_options;
+      job.mesh_enabled = !no_mesh;
+      job.stop_after = stop_after;
+      const mvs::ReconstructionResult result = mvs::RunReconstruction(job);
+      if (!stop_after.empty()) {
+        report::RecordRunTimes(in.workspace, result.stage_times);
         return EXIT_SUCCESS;
-      }
-      LogHeading("2/4 IGEV-MVS depth maps");
-      const mvs::MvsScene scene = mvs::LoadColmapScene(in.workspace, scene_options);
-      ReportDepthResults(mvs::RunDepthEstimation(scene, in.workspace, depth_options));
-      stage_done("IGEV-MVS depth maps");
-      if (stop_after == "depth") {
-        report::RecordRunTimes(in.workspace, stage_times);
-        LOG_INFO << "Stopped after the depth maps (--stop-after depth): " << JoinPath(in.workspace, "depth_maps");
-        return EXIT_SUCCESS;
-      }
-      LogHeading("3/4 Fusion");
-      Fuse(scene, in.workspace, fusion_flags, /*colmap_workspace=*/true, fusion_options);
-      stage_done("fusion");
-      const std::string fused = JoinPath(in.workspace, "fused.ply");
-      if (!no_mesh) {
-        LogHeading("4/4 Poisson mesh");
-        const auto stats = fusion::RunMeshing(fused, JoinPath(in.workspace, "meshed-poisson.ply"),
-                                              JoinPath(in.workspace, "meshed-poisson.obj"), mesh_options);
-        LOG_INFO << "mesh: " << stats.vertices << " vertices, " << stats.triangles << " triangles";
-        stage_done("Poisson mesh");
       }
       // The report is a view of the outputs: failing to write it loses nothing else, so it warns.
       std::string report_path;
       try {
-        report::RecordRunTimes(in.workspace, stage_times);
+        report::RecordRunTimes(in.workspace, result.stage_times);
         report_options.workspace = in.workspace;
         report_path = report::WriteWorkspaceReport(report_options).html_path;
       } catch (const Error& e) {

@@ -5,7 +5,10 @@
 #define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
 
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -50,14 +53,25 @@ class MpiWorld final : public ProcessGroup {
   void Barrier() override { Check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier"); }
 
   std::vector<std::string> GatherStrings(const std::string& mine, int root) override {
+    if (mine.size() > static_cast<size_t>(std::numeric_limits<int>::max())) {
+      Abort(EXIT_FAILURE, "rank " + std::to_string(rank_) + " has " + std::to_string(mine.size()) +
+                              " bytes to gather, more than MPI's 2 GiB per message");
+    }
     int length = static_cast<int>(mine.size());
     std::vector<int> lengths(rank_ == root ? size_ : 0);
     Check(MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, root, MPI_COMM_WORLD), "MPI_Gather");
     std::vector<int> offsets(lengths.size(), 0);
     std::string all;
     if (rank_ == root) {
+      // MPI counts and displacements are ints: one gather carries at most 2 GiB in all.
+      int64_t total = 0;
+      for (int l : lengths) total += l;
+      if (total > std::numeric_limits<int>::max()) {
+        Abort(EXIT_FAILURE, "gathering " + std::to_string(total) + " bytes at rank " + std::to_string(root) +
+                                " exceeds MPI's 2 GiB per gather (a fused cloud of more than about 80 million points)");
+      }
       for (size_t r = 1; r < lengths.size(); ++r) offsets[r] = offsets[r - 1] + lengths[r - 1];
-      all.resize(offsets.empty() ? 0 : static_cast<size_t>(offsets.back() + lengths.back()));
+      all.resize(static_cast<size_t>(total));
     }
     Check(MPI_Gatherv(mine.data(), length, MPI_CHAR, all.data(), lengths.data(), offsets.data(), MPI_CHAR, root,
                       MPI_COMM_WORLD),
@@ -81,6 +95,11 @@ class MpiWorld final : public ProcessGroup {
   [[noreturn]] void Abort(int exit_code) override {
     MPI_Abort(MPI_COMM_WORLD, exit_code);
     std::exit(exit_code);
+  }
+  // The others wait in the collective, so an exception here would hang the job: say why and end it.
+  [[noreturn]] void Abort(int exit_code, const std::string& why) {
+    std::fprintf(stderr, "igev: rank %d: %s\n", rank_, why.c_str());
+    Abort(exit_code);
   }
 
  private:
