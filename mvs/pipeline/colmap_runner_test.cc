@@ -11,7 +11,7 @@
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/colmap_model.h"
-#include "synthetic/datasets.h"
+#include "mvs/pipeline/demo_images_testing.h"
 #include "tests/testing.h"
 
 namespace igev::mvs {
@@ -51,17 +51,6 @@ TEST(SummarizeSparseModel, UnreadableFolderRegistersNothing) {
 // The demo scene (16 views, 320x240) through feature extraction, two matching + mapping attempts and
 // undistortion; then resumption, a one-attempt run on the same features, and the error for asking
 // several attempts of a database a one-attempt run has matched.
-// The demo scene (16 views, 320x240) rendered into <dir>/scene; returns its images folder.
-std::string RenderDemoImages(const std::string& dir) {
-  synthetic::DemoSceneOptions scene;
-  scene.output_dir = JoinPath(dir, "scene");
-  scene.num_views = 16;
-  scene.width = 320;
-  scene.height = 240;
-  synthetic::GenerateDemoScene(scene);
-  return JoinPath(scene.output_dir, "images");
-}
-
 TEST(ColmapOptions, AutoChoosesTheLargeSceneStepsFromTheThreshold) {
   ColmapOptions options;
   options.large_scene_images = 200;

@@ -9,7 +9,7 @@
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
-#include "synthetic/datasets.h"
+#include "mvs/pipeline/demo_images_testing.h"
 #include "tests/testing.h"
 
 namespace igev::mvs {
@@ -19,15 +19,8 @@ TEST(RunReconstruction, StagesStopAfterAndResume) {
   if (!ColmapAvailable()) GTEST_SKIP() << "the colmap binary is not installed (Debian package colmap)";
   IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");
   const std::string dir = igev::testing::CreateTestDir("reconstruction");
-  synthetic::DemoSceneOptions scene;
-  scene.output_dir = JoinPath(dir, "scene");
-  scene.num_views = 16;
-  scene.width = 320;
-  scene.height = 240;
-  synthetic::GenerateDemoScene(scene);
-
   ReconstructionOptions job;
-  job.images_dir = JoinPath(scene.output_dir, "images");
+  job.images_dir = RenderDemoImages(dir);
   job.workspace = JoinPath(dir, "ws");
   job.colmap.num_threads = 2;
   job.colmap.sift_max_num_features = 2048;
