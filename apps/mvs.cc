@@ -27,6 +27,7 @@
 #include "io/base/progress.h"
 #include "mvs/pipeline/colmap_runner.h"
 #include "mvs/pipeline/depth_estimator.h"
+#include "mvs/pipeline/depth_summary.h"
 #include "mvs/pipeline/distributed_depth.h"
 #include "mvs/pipeline/fusion_bridge.h"
 #include "mvs/pipeline/mvs_scene.h"
@@ -132,13 +133,6 @@ void ResolveWeights(mvs::DepthEstimatorOptions& depth) {
   }
 }
 
-int ReportDepthResults(const std::vector<mvs::ViewDepthResult>& results) {
-  int failed = 0;
-  for (const auto& r : results) failed += r.status.rfind("failed", 0) == 0;
-  LOG_INFO << "depth maps: " << results.size() - failed << " ok, " << failed << " failed";
-  return failed;
-}
-
 // The fusion options of the flags: mode, the limits (a COLMAP workspace gets the real-scene ones
 // unless given), the cache size.
 fusion::FusionOptions ResolveFusionOptions(const FusionFlags& flags, bool colmap_workspace,
@@ -229,7 +223,7 @@ int main(int argc, char** argv) {
       const mvs::MvsScene scene = LoadScene(in, scene_options);
       LOG_INFO << scene.views.size() << " views, " << scene.problems.size() << " with sources and a depth range";
       const auto results = mvs::RunDepthEstimationOnAllRanks(scene, OutDir(in), depth_options, cluster::World());
-      return ReportDepthResults(results) == static_cast<int>(results.size()) && !results.empty() ? EXIT_FAILURE
+      return mvs::LogDepthResults(results) == static_cast<int>(results.size()) && !results.empty() ? EXIT_FAILURE
                                                                                                  : EXIT_SUCCESS;
     }
     if (fuse->parsed()) {

@@ -38,6 +38,16 @@ bool InBox(const Eigen::Vector3d& p, const Box& b) {
   return (p.array() >= b.first.array()).all() && (p.array() <= b.second.array()).all();
 }
 
+// Bounding box of a non-empty set of points.
+Box BoundsOf(const std::vector<Eigen::Vector3d>& points) {
+  Box box(points[0], points[0]);
+  for (const Eigen::Vector3d& p : points) {
+    box.first = box.first.cwiseMin(p);
+    box.second = box.second.cwiseMax(p);
+  }
+  return box;
+}
+
 // Screened Poisson on `pcd` at `depth` in a cube `scale` times the samples' bounding cube: the mesh
 // and each vertex's density.
 std::pair<std::shared_ptr<open3d::geometry::TriangleMesh>, std::vector<double>> Solve(
@@ -108,12 +118,7 @@ void SplitIntoTiles(const std::vector<Eigen::Vector3d>& points, std::vector<size
 std::shared_ptr<open3d::geometry::TriangleMesh> MeshTiles(const open3d::geometry::PointCloud& pcd,
                                                           const MeshingOptions& options, int threads,
                                                           std::vector<double>* densities, MeshingStats* st) {
-  Box bounds;
-  bounds.first = bounds.second = pcd.points_[0];
-  for (const Eigen::Vector3d& p : pcd.points_) {
-    bounds.first = bounds.first.cwiseMin(p);
-    bounds.second = bounds.second.cwiseMax(p);
-  }
+  const Box bounds = BoundsOf(pcd.points_);
   std::vector<size_t> all(pcd.points_.size());
   std::iota(all.begin(), all.end(), 0);
   std::vector<Box> tiles;
@@ -141,11 +146,7 @@ std::shared_ptr<open3d::geometry::TriangleMesh> MeshTiles(const open3d::geometry
       progress.Skip("tile " + std::to_string(t), "fewer than 3 points");
       continue;
     }
-    Box part_box(part.points_[0], part.points_[0]);
-    for (const Eigen::Vector3d& p : part.points_) {
-      part_box.first = part_box.first.cwiseMin(p);
-      part_box.second = part_box.second.cwiseMax(p);
-    }
+    const Box part_box = BoundsOf(part.points_);
     // The tile's cube: at least `scale` times its samples' cube, grown to a power-of-two multiple of
     // the one-piece cell, so that both solves have the same finest cell.
     const double extent = std::max((part_box.second - part_box.first).maxCoeff(), 1e-12);

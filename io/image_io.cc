@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <fstream>
+#include <set>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -194,6 +196,13 @@ cv::Mat ColorizeMap(const cv::Mat& map, float lo, float hi, bool invalid_nonposi
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   rgb.setTo(cv::Scalar::all(0), valid == 0);
   return rgb;
+}
+
+bool IsImageFile(const std::string& path) {
+  static const std::set<std::string> kExtensions = {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".bmp",
+                                                     ".tif", ".tiff", ".webp"};
+  std::error_code ec;
+  return std::filesystem::is_regular_file(path, ec) && kExtensions.count(LowerExtension(path));
 }
 
 }  // namespace igev::io

@@ -17,6 +17,9 @@ cv::Mat ReadImageGray(const std::string& path);
 cv::Mat ReadImage16(const std::string& path);
 // Size of an image without decoding all of it where the format allows.
 cv::Size ReadImageSize(const std::string& path);
+// A regular file with an image extension this project and COLMAP read (png, jpg/jpeg, ppm, pgm,
+// bmp, tif/tiff, webp; any case).
+bool IsImageFile(const std::string& path);
 
 // Writes atomically; format by extension. `rgb` images (CV_8UC3) are converted to BGR for OpenCV.
 void WriteImageRgb(const std::string& path, const cv::Mat& rgb);

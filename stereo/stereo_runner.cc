@@ -34,12 +34,6 @@ void StereoRunOptions::Check() const {
 
 namespace {
 
-bool IsImageFile(const fs::path& p) {
-  static const std::set<std::string> kExtensions = {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".bmp",
-                                                     ".tif", ".tiff", ".webp"};
-  return fs::is_regular_file(p) && kExtensions.count(LowerExtension(p.string()));
-}
-
 bool HasGlobChars(const std::string& s) { return s.find_first_of("*?[") != std::string::npos; }
 
 std::vector<std::string> Glob(const std::string& pattern) {
@@ -58,7 +52,7 @@ std::vector<std::string> Glob(const std::string& pattern) {
 std::vector<std::string> ListImages(const std::string& dir) {
   std::vector<std::string> out;
   for (const auto& entry : fs::directory_iterator(dir)) {
-    if (IsImageFile(entry.path())) out.push_back(entry.path().string());
+    if (io::IsImageFile(entry.path().string())) out.push_back(entry.path().string());
   }
   std::sort(out.begin(), out.end());
   return out;

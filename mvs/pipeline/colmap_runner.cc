@@ -21,6 +21,7 @@
 #include "io/base/logging.h"
 #include "io/base/progress.h"
 #include "io/colmap_model.h"
+#include "io/image_io.h"
 
 extern char** environ;
 
@@ -123,15 +124,7 @@ int CountImageFiles(const std::string& dir) {
   int count = 0;
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    if (!it->is_regular_file(ec)) continue;
-    std::string ext = it->path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    for (const char* known : {".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".ppm", ".pgm"}) {
-      if (ext == known) {
-        ++count;
-        break;
-      }
-    }
+    count += io::IsImageFile(it->path().string()) ? 1 : 0;
   }
   return count;
 }

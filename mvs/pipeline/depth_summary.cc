@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "io/base/file_util.h"
+#include "io/base/logging.h"
 
 namespace igev::mvs {
 namespace {
@@ -64,15 +65,9 @@ void WriteDepthSummary(const std::string& path, const MvsScene& scene, const Dep
   for (const std::string& w : scene.warnings) summary["warnings"].push_back(w);
   summary["views"] = nlohmann::json::array();
   // Problem order, as a one-process run lists them.
-  std::map<std::string, size_t> order;
-  for (size_t i = 0; i < scene.problems.size(); ++i) order.emplace(scene.views[scene.problems[i].ref].name, i);
-  std::vector<const ViewDepthResult*> sorted;
-  for (const ViewDepthResult& r : results) sorted.push_back(&r);
-  std::stable_sort(sorted.begin(), sorted.end(), [&](const ViewDepthResult* a, const ViewDepthResult* b) {
-    const auto ia = order.find(a->name), ib = order.find(b->name);
-    return (ia == order.end() ? order.size() : ia->second) < (ib == order.end() ? order.size() : ib->second);
-  });
-  for (const ViewDepthResult* r : sorted) summary["views"].push_back(ToJson(*r));
+  std::vector<ViewDepthResult> sorted = results;
+  SortByProblemOrder(scene, &sorted);
+  for (const ViewDepthResult& r : sorted) summary["views"].push_back(ToJson(r));
   if (in_progress != nullptr) summary["views"].push_back(ToJson(*in_progress));
   WriteFileAtomically(path, [&](std::ostream& o) { o << summary.dump(2) << "\n"; }, false);
 }
@@ -126,6 +121,24 @@ std::vector<ViewDepthResult> DepthResultsFromJson(const std::string& text) {
     throw std::runtime_error(std::string("depth results: ") + e.what());
   }
   return results;
+}
+
+void SortByProblemOrder(const MvsScene& scene, std::vector<ViewDepthResult>* results) {
+  std::map<std::string, size_t> order;
+  for (size_t i = 0; i < scene.problems.size(); ++i) order.emplace(scene.views[scene.problems[i].ref].name, i);
+  const auto index = [&](const ViewDepthResult& r) {
+    const auto it = order.find(r.name);
+    return it == order.end() ? order.size() : it->second;
+  };
+  std::stable_sort(results->begin(), results->end(),
+                   [&](const ViewDepthResult& a, const ViewDepthResult& b) { return index(a) < index(b); });
+}
+
+int LogDepthResults(const std::vector<ViewDepthResult>& results) {
+  int failed = 0;
+  for (const ViewDepthResult& r : results) failed += r.status.rfind("failed", 0) == 0;
+  LOG_INFO << "depth maps: " << results.size() - failed << " ok, " << failed << " failed";
+  return failed;
 }
 
 std::vector<double> DepthProblemCosts(const MvsScene& scene, const DepthEstimatorOptions& options) {

@@ -38,6 +38,12 @@ void RemoveRankDepthSummaries(const std::string& out_dir);
 std::string DepthResultsToJson(const std::vector<ViewDepthResult>& results);
 std::vector<ViewDepthResult> DepthResultsFromJson(const std::string& text);
 
+// Sorts results into the scene's problem order (results of views that are not problems go last).
+void SortByProblemOrder(const MvsScene& scene, std::vector<ViewDepthResult>* results);
+
+// Logs "depth maps: <ok> ok, <failed> failed" and returns the number of failed views.
+int LogDepthResults(const std::vector<ViewDepthResult>& results);
+
 // The cost of each problem for a balanced split: working-size pixels x views fed to the network.
 std::vector<double> DepthProblemCosts(const MvsScene& scene, const DepthEstimatorOptions& options);
 

@@ -1,12 +1,10 @@
 #include "mvs/pipeline/distributed_depth.h"
 
 #include <algorithm>
-#include <fstream>
-#include <map>
-#include <nlohmann/json.hpp>
 
 #include "io/base/logging.h"
 #include "mvs/pipeline/depth_summary.h"
+#include "stereo/core/runtime.h"
 
 namespace igev::mvs {
 
@@ -30,20 +28,9 @@ std::vector<ViewDepthResult> RunDepthEstimationOnAllRanks(const MvsScene& scene,
   for (const std::string& text : gathered) {
     for (ViewDepthResult& r : DepthResultsFromJson(text)) all.push_back(std::move(r));
   }
-  std::map<std::string, size_t> order;
-  for (size_t i = 0; i < scene.problems.size(); ++i) order.emplace(scene.views[scene.problems[i].ref].name, i);
-  std::stable_sort(all.begin(), all.end(), [&](const ViewDepthResult& a, const ViewDepthResult& b) {
-    return order.at(a.name) < order.at(b.name);
-  });
-  // The thread count per process, as rank 0's own summary recorded it.
-  int threads = options.num_threads;
-  {
-    std::ifstream in(DepthSummaryPath(out_dir, 0, share.num_ranks));
-    const nlohmann::json rank0 = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-    if (rank0.is_object() && rank0.contains("threads") && rank0["threads"].is_number_integer()) {
-      threads = rank0["threads"].get<int>();
-    }
-  }
+  SortByProblemOrder(scene, &all);
+  // The thread count per process that RunDepthEstimation set (setting it again changes nothing).
+  const int threads = core::SetNumThreads(options.num_threads);
   WriteDepthSummary(DepthSummaryPath(out_dir, 0, 1), scene, options, threads, all);
   RemoveRankDepthSummaries(out_dir);
   return all;

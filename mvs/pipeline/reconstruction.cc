@@ -4,6 +4,7 @@
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
 #include "io/base/progress.h"
+#include "mvs/pipeline/depth_summary.h"
 #include "mvs/pipeline/fusion_bridge.h"
 
 namespace igev::mvs {
@@ -43,9 +44,7 @@ ReconstructionResult RunReconstruction(const ReconstructionOptions& options) {
   LogHeading("2/4 IGEV-MVS depth maps");
   const MvsScene scene = LoadColmapScene(ws, options.scene);
   result.depth = RunDepthEstimation(scene, ws, options.depth);
-  for (const ViewDepthResult& r : result.depth) result.failed_views += r.status.rfind("failed", 0) == 0;
-  LOG_INFO << "depth maps: " << result.depth.size() - result.failed_views << " ok, " << result.failed_views
-           << " failed";
+  result.failed_views = LogDepthResults(result.depth);
   stage_done("IGEV-MVS depth maps");
   if (options.stop_after == "depth") {
     LOG_INFO << "Stopped after the depth maps: " << JoinPath(ws, "depth_maps");
