@@ -81,9 +81,10 @@ endif()
 
 add_subdirectory(io)
 if(NOT IGEV_NETWORK_ONLY)
-  # igev_synthetic: procedural scenes rendered with exact ground truth (training data, demo, tests);
-  # before mvs/ and stereo/, whose tests and training link it where it exists.
+  # igev_synthetic: procedural scenes rendered with exact ground truth (training data, demo, tests).
   add_subdirectory(synthetic)
+  # igev_training: the generic training loop; the networks' tasks are in stereo/training and mvs/training.
+  add_subdirectory(training)
 endif()
 add_subdirectory(stereo)
 add_subdirectory(mvs)

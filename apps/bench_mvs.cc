@@ -243,7 +243,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-tf32", no_tf32, "CUDA: no TF32 in cuDNN convolutions and cuBLAS matmuls (LibTorch's default allows it in cuDNN)");
   app.add_flag("--cudnn-benchmark", cudnn_benchmark, "CUDA: let cuDNN time its algorithms per shape (cudnn.benchmark)");
   CLI11_PARSE(app, argc, argv);
-  return igev::apps::RunReportingErrors("igev_bench", [&] {
+  return igev::apps::RunReportingErrors("igev_bench_mvs", [&] {
     const std::vector<Size> sizes = ParseSizes(sizes_text);
     const torch::Device device(core::CheckDeviceName(device_name));
     const bool cuda = device.is_cuda();

@@ -22,9 +22,7 @@
 #include "io/base/logging.h"
 #include "report/report.h"
 
-#ifdef IGEV_HAVE_STEREO_MATCHER
 #include "apps/igev_stereo_method.h"
-#endif
 
 int main(int argc, char** argv) {
   using namespace igev;
@@ -33,9 +31,7 @@ int main(int argc, char** argv) {
   std::string dataset, method = "both", sgbm_mode = eval::SgbmModeName(sgbm.mode);
   double max_disp = 0;
   bool no_maps = false, no_fill = false, gray = false;
-#ifdef IGEV_HAVE_STEREO_MATCHER
   stereo::StereoMatcherOptions igev_options;
-#endif
   std::string weights;
   int iters = 32, threads = 0;
   double igev_scale = 0;  // 0: the checkpoint's recommendation
@@ -102,7 +98,6 @@ int main(int argc, char** argv) {
     std::vector<std::unique_ptr<eval::StereoMethod>> owned;
     owned.push_back(std::make_unique<eval::SgbmStereoMethod>(sgbm, options.dataset, max_disp));
     if (method != "sgbm") {
-#ifdef IGEV_HAVE_STEREO_MATCHER
       igev_options.weights = weights.empty() ? apps::DefaultModelPath("igev_stereo") : weights;
       if (igev_options.weights.empty()) {
         throw Error("no --weights given and no shipped default IGEV-Stereo model found in " + apps::DefaultModelDir() +
@@ -115,9 +110,6 @@ int main(int argc, char** argv) {
           igev_scale > 0 ? igev_scale : ckpt::RecommendedInputScale(igev_options.weights);
       igev_options.max_disp = igev_max_disp;
       owned.push_back(std::make_unique<apps::IgevStereoMethod>(igev_options));
-#else
-      throw Error("this build has no IGEV-Stereo matcher (target igev_stereo_matcher); use --method sgbm");
-#endif
     }
     std::vector<eval::StereoMethod*> methods;
     for (auto& m : owned) methods.push_back(m.get());

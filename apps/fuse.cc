@@ -22,10 +22,8 @@
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
-#ifdef IGEV_FUSE_WITH_MVS_SCENE
 #include "mvs/pipeline/fusion_bridge.h"
 #include "mvs/pipeline/mvs_scene.h"
-#endif
 
 int main(int argc, char** argv) {
   using namespace igev;
@@ -92,7 +90,6 @@ int main(int argc, char** argv) {
       if (output_dir.empty()) output_dir = JoinPath(dtu.depth_dir, "..");
       input = fusion::BuildFusionInputFromDtu(dtu);
     } else if (!workspace.empty()) {
-#ifdef IGEV_FUSE_WITH_MVS_SCENE
       mvs::SceneOptions scene_options;
       scene_options.view_selection.max_sources = options.max_source_views;
       const mvs::MvsScene scene = mvs::LoadColmapScene(workspace, scene_options);
@@ -100,9 +97,6 @@ int main(int argc, char** argv) {
       if (output_dir.empty()) output_dir = depth_outputs;
       input = mvs::BuildFusionInputFromOutputs(scene, depth_outputs, options.UsesConfidence());
       if (input.views.empty()) THROW_DATA_ERROR(depth_outputs) << "no depth maps to fuse (run `igev_mvs depth` first)";
-#else
-      throw Error("this build has no igev_mvs workspace support (igev_mvs_scene missing); use --scan");
-#endif
     } else {
       throw Error("give --scan (DTU layout) or --workspace (igev_mvs workspace); see --help");
     }

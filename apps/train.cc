@@ -1,4 +1,4 @@
-// igev_train: trains IGEV-MVS or IGEV-Stereo in C++ (mvs/training/trainer.h), and exports
+// igev_train: trains IGEV-MVS or IGEV-Stereo in C++ (training/trainer.h), and exports
 // checkpoints for shipping.
 //
 //   igev_train mvs --data synth_mvs --out runs/mvs --val-data synth_mvs_val --steps 20000
@@ -21,7 +21,9 @@
 
 #include "apps/app_util.h"
 #include "io/base/check.h"
-#include "mvs/training/trainer.h"
+#include "mvs/training/mvs_task.h"
+#include "stereo/training/stereo_task.h"
+#include "training/trainer.h"
 
 namespace {
 
@@ -153,10 +155,10 @@ int main(int argc, char** argv) {
       missing = "--out is required unless --eval";
     }
     if (!missing.empty()) throw igev::Error(std::string(is_mvs ? "mvs" : "stereo") + ": " + missing);
-    const TrainSummary s = RunTraining(o);
+    const TrainSummary s = RunTraining(o, is_mvs ? MakeMvsTask : MakeStereoTask);
     if (o.eval_only) {
-      std::cout << s.val_a_name << " " << s.val_a << "\n" << s.val_b_name << " " << s.val_b << "\nsamples "
-                << s.val_count << "\n";
+      std::cout << s.val_error_name << " " << s.val_error << "\n"
+                << s.val_percent_name << " " << s.val_percent << "\nsamples " << s.val_count << "\n";
       return EXIT_SUCCESS;
     }
     std::cout << "steps " << s.first_step << " -> " << s.last_step << ", " << s.steps_per_hour

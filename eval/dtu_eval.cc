@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cfenv>
 #include <cmath>
-#include <ctime>
 #include <cstdio>
 #include <future>
 #include <memory>
@@ -35,25 +34,6 @@ void ShuffleWithSeed(std::vector<Eigen::Vector3d>* points, uint64_t seed) {
     std::swap((*points)[i - 1], (*points)[j]);
   }
 }
-
-// Wall and process CPU time since construction, "1.2s (CPU 2.3s)": shows how well a stage uses the
-// threads (and how much a busy machine slows it).
-class StageTimer {
- public:
-  StageTimer() { Restart(); }
-  void Restart() {
-    wall_.Restart();
-    cpu_start_ = std::clock();
-  }
-  std::string Elapsed() const {
-    const double cpu = static_cast<double>(std::clock() - cpu_start_) / CLOCKS_PER_SEC;
-    return FormatDuration(wall_.ElapsedSeconds()) + " (CPU " + FormatDuration(cpu) + ")";
-  }
-
- private:
-  Timer wall_;
-  std::clock_t cpu_start_ = 0;
-};
 
 }  // namespace
 
@@ -178,7 +158,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   DtuScanMetrics m;
   m.n_input = prediction.size();
   m.n_gt = gt.stl_points.size();
-  StageTimer timer;
+  WallCpuTimer timer;
 
   // The STL KD-tree does not depend on the prediction: build it while the (sequential) thinning runs.
   std::future<std::unique_ptr<NearestNeighborIndex>> stl_index_future = std::async(
@@ -196,7 +176,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   std::vector<Eigen::Vector3d>().swap(prediction);
   m.n_down = down.size();
   LOG_INFO << scan_name << ": thinned " << m.n_input << " -> " << m.n_down << " points (radius "
-           << options.downsample_density << ") in " << timer.Elapsed();
+           << options.downsample_density << ") in " << timer.Format();
   timer.Restart();
 
   // 2./3. Box and observation mask. The port casts BB to float32 and subtracts/adds the (float)
@@ -232,7 +212,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   m.n_in_bb = in_box.size();
   m.n_in_obs = in_obs.size();
   LOG_INFO << scan_name << ": " << m.n_in_bb << " points in the box, " << m.n_in_obs
-           << " in the observation mask (" << timer.Elapsed() << ")";
+           << " in the observation mask (" << timer.Format() << ")";
   timer.Restart();
   if (in_obs.empty()) {
     THROW_DATA_ERROR(source) << "no prediction point falls inside the observation mask of " << scan_name
@@ -246,7 +226,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
     d2s = stl_index->Distances(in_obs, options.num_threads);
   }
   LOG_INFO << scan_name << ": prediction -> STL distances (" << in_obs.size() << " queries, "
-           << m.n_gt << " STL points) in " << timer.Elapsed();
+           << m.n_gt << " STL points) in " << timer.Format();
   timer.Restart();
 
   // 4b. Completeness: above-plane STL points to the in-box points.
@@ -270,7 +250,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
     s2d = box_index.Distances(stl_above, options.num_threads);
   }
   LOG_INFO << scan_name << ": STL -> prediction distances (" << stl_above.size() << " queries, "
-           << in_box.size() << " points) in " << timer.Elapsed();
+           << in_box.size() << " points) in " << timer.Format();
 
   // Means and medians over distances < max_dist (dropped, not clamped).
   auto select = [&](const std::vector<double>& d) {

@@ -1,4 +1,3 @@
-# igev_mvs_net: the IGEV-MVS network (LibTorch + standard library only), in net.cmake.
 # igev_mvs_net: the IGEV-MVS network (LibTorch + standard library + igev_core only).
 igev_add_library(NAME igev_mvs_net
   SRCS
@@ -14,20 +13,19 @@ igev_add_test(NAME igev_mvs_structure_test CTEST_NAME mvs/igev_mvs_structure_tes
   SRCS igev_mvs_structure_test.cc
   LINK_LIBS igev_mvs_net)
 
-if(TARGET igev_state_dict)
-  igev_add_test(NAME igev_mvs_test CTEST_NAME mvs/igev_mvs_test
-    SRCS igev_mvs_test.cc
-    LINK_LIBS igev_mvs_net igev_state_dict
-    LABELS data)
-  igev_add_test(NAME igev_mvs_shipped_model_test CTEST_NAME mvs/shipped_model_test
-    SRCS shipped_model_test.cc
-    LINK_LIBS igev_mvs_net igev_state_dict)
-endif()
-# igev_mvs_pipeline: view selection, depth ranges, the depth-estimation controller (joins io and the network).
-if(NOT IGEV_NETWORK_ONLY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/CMakeLists.txt)
+igev_add_test(NAME igev_mvs_test CTEST_NAME mvs/igev_mvs_test
+  SRCS igev_mvs_test.cc
+  LINK_LIBS igev_mvs_net igev_state_dict
+  LABELS data)
+
+igev_add_test(NAME igev_mvs_shipped_model_test CTEST_NAME mvs/shipped_model_test
+  SRCS shipped_model_test.cc
+  LINK_LIBS igev_mvs_net igev_state_dict)
+
+if(NOT IGEV_NETWORK_ONLY)
+  # igev_mvs_pipeline: view selection, depth ranges, the depth-estimation controller, the whole job
+  # (joins io, fusion and the network).
   add_subdirectory(pipeline)
-endif()
-# igev_training: the C++ trainer for both networks (losses, schedules, datasets, checkpoints).
-if(NOT IGEV_NETWORK_ONLY AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/training/CMakeLists.txt)
+  # igev_mvs_training: the IGEV-MVS training task and the DTU training layout.
   add_subdirectory(training)
 endif()

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "stereo/core/extractor.h"
+#include "stereo/core/forward_util.h"
 #include "stereo/core/submodule.h"
 #include "stereo/core/update.h"
 #include "mvs/mvs_modules.h"
@@ -108,8 +109,8 @@ struct IGEVMVSOutput {
   double last_mean_update = 0;
 };
 
-// Seconds spent in the stages of the last forward() (filled when set_timing(true); no device
-// synchronisation is done, so these are CPU-side figures). timings() gives wall-clock time,
+// Seconds spent in the stages of the last forward() (filled when set_timing(true); on CUDA each stage
+// synchronises the device first). timings() gives wall-clock time,
 // cpu_timings() the process CPU time (all threads), which stays meaningful on a loaded machine.
 struct IGEVMVSTimings {
   double features = 0;        // backbone, stems, matching descriptors, spx weights of the initial estimate
@@ -120,9 +121,8 @@ struct IGEVMVSTimings {
   double total = 0;
 };
 
-// Named intermediates for parity tests, keyed like the fixtures' forward hooks
-// ("hook.<module>#<call>.out", ".in0", ".outJ", ".outJ.K").
-using IGEVMVSTrace = std::map<std::string, torch::Tensor>;
+// Named intermediates for parity tests, keyed like the fixtures' forward hooks.
+using IGEVMVSTrace = core::Trace;
 
 class IGEVMVSImpl : public torch::nn::Module {
  public:
@@ -162,6 +162,19 @@ class IGEVMVSImpl : public torch::nn::Module {
   torch::nn::Sequential spx_gru{nullptr};
 
  private:
+  // The stages of forward() and their results (igev_mvs.cc).
+  struct ForwardContext;
+  struct ViewFeatures;
+  struct GeometryEncoding;
+  ViewFeatures ExtractFeatures(const torch::Tensor& imgs, int64_t batch, int64_t num_views, ForwardContext& ctx);
+  torch::Tensor BuildCostVolume(ViewFeatures* features, const torch::Tensor& proj_all, const torch::Tensor& dmin,
+                                const torch::Tensor& dmax, ForwardContext& ctx);
+  GeometryEncoding EncodeGeometry(const torch::Tensor& init_corr_volume, const std::vector<torch::Tensor>& ref_feature,
+                                  ForwardContext& ctx);
+  IGEVMVSOutput RunUpdates(GeometryEncoding* geometry, const torch::Tensor& stem_2x, int64_t height, int64_t width,
+                           bool test_mode, ForwardContext& ctx);
+  torch::Tensor Confidence(const torch::Tensor& probability, const torch::Tensor& index_quarter, int64_t padded_h,
+                           int64_t padded_w) const;
   torch::Tensor UpsampleDisp(const torch::Tensor& disp, const torch::Tensor& mask_feat_4, const torch::Tensor& stem_2x);
   IGEVMVSOptions options_;
   bool timing_ = false;

@@ -178,7 +178,7 @@ constexpr double kBf16IndexMeanTol = 0.02;  // depth samples, mean over pixels
 
 TEST_F(IGEVMVSParity, Bf16IsCloseToFloat32AndNotANoOp) {
   if (!TestOnCpu()) {
-    GTEST_SKIP() << "IGEVMVSOptions.bf16 is CPU autocast (per stage) and does nothing on CUDA; igev_bench --bf16 "
+    GTEST_SKIP() << "IGEVMVSOptions.bf16 is CPU autocast (per stage) and does nothing on CUDA; igev_bench_mvs --bf16 "
                     "--device cuda measures CUDA bf16 autocast";
   }
   IGEV_SHARED_OR_SKIP(weights, "fixtures/igev_mvs/weights.ckpt");

@@ -14,14 +14,14 @@
 #   2. configure scripts/lib/gpu_project (network-only build + the two benchmarks) against the
 #      PyTorch's LibTorch: its own TorchConfig.cmake, or, if that fails (CUDA toolkit checks), a
 #      minimal one written here from the wheel's headers and libraries (TORCH_CONFIG=real|minimal)
-#   3. build igev_bench, igev_bench_stereo and the parity tests with all cores (ninja -k 0, so one
+#   3. build igev_bench_mvs, igev_bench_stereo and the parity tests with all cores (ninja -k 0, so one
 #      run shows every compile error); if only the benchmarks' CUDA statistics fail to compile,
 #      rebuild them without (IGEV_BENCH_CUDA_STATS=OFF)
 #   4. parity tests on $DEVICE: igev_mvs_test, igev_stereo_test, igev_core_layers_test
 #      (IGEV_TEST_DEVICE; TF32 off, cuDNN deterministic; the shipped models against the carried CPU
 #      references and against the CPU of the same process; the fixture tests run only where
 #      ../shared/fixtures or $IGEV_SHARED_DIR exists, which the device tool does not send)
-#   5. benchmarks on $DEVICE, float32 and bf16, JSON: igev_bench --sizes $MVS_SIZES --iters
+#   5. benchmarks on $DEVICE, float32 and bf16, JSON: igev_bench_mvs --sizes $MVS_SIZES --iters
 #      $MVS_ITERS and igev_bench_stereo --sizes $STEREO_SIZES (with nvidia-smi sampling memory)
 #   6. OPTIONAL, off by default (GPU_TRAIN=1): training throughput, see the step below
 # Results: OUT_DIR/summary.md (read this first), OUT_DIR/results.json (benchmark rows, test
@@ -346,17 +346,17 @@ grep -h 'gpu_project: Torch' "$CONF_LOG" 2>/dev/null | tail -1 | sed 's/^-- /- /
 # 3. Build
 TEST_TARGETS="igev_mvs_test igev_stereo_test igev_core_layers_test"
 have_target() { ninja -C "$BUILD_DIR" -t targets all 2>/dev/null | grep -q "^$1:"; }
-targets="igev_bench igev_bench_stereo"
+targets="igev_bench_mvs igev_bench_stereo"
 for t in $TEST_TARGETS; do have_target "$t" && targets+=" $t"; done
 BUILD_LOG="$LOGS/build.log"
-if [[ ${SKIP_BUILD:-0} != 1 || ! -x $BUILD_DIR/bin/igev_bench ]]; then
+if [[ ${SKIP_BUILD:-0} != 1 || ! -x $BUILD_DIR/bin/igev_bench_mvs ]]; then
   run_step "build ($targets, -j$JOBS)" "$BUILD_TIMEOUT" "$BUILD_LOG" ninja -C "$BUILD_DIR" -k 0 -j "$JOBS" $targets
   build_rc=$?
   if ((build_rc != 0 && build_rc != 124 && build_rc != 137)) &&
      grep -q 'bench_\(mvs\|stereo\)\.cc.*error\|CUDACachingAllocator' "$BUILD_LOG"; then
     say "  (the benchmarks failed to compile; again without their CUDA allocator statistics)"
     run_step "build benchmarks without CUDA statistics" "$BUILD_TIMEOUT" "$BUILD_LOG" \
-      bash -c "cmake -DIGEV_BENCH_CUDA_STATS=OFF '$BUILD_DIR' && ninja -C '$BUILD_DIR' -k 0 -j $JOBS igev_bench igev_bench_stereo"
+      bash -c "cmake -DIGEV_BENCH_CUDA_STATS=OFF '$BUILD_DIR' && ninja -C '$BUILD_DIR' -k 0 -j $JOBS igev_bench_mvs igev_bench_stereo"
   fi
   errors=$(grep -c 'error:' "$BUILD_LOG")
   if ((errors > 0)); then
@@ -443,17 +443,17 @@ if [[ ${SKIP_BENCH:-0} != 1 ]]; then
     mvs_w=(--weights "$ROOT/data/models/igev_mvs.ckpt")
     stereo_w=(--weights "$ROOT/data/models/igev_stereo.ckpt")
   fi
-  bench bench_mvs_fp32 igev_bench --sizes "$MVS_SIZES" --iters "$MVS_ITERS" "${mvs_w[@]}"
+  bench bench_mvs_fp32 igev_bench_mvs --sizes "$MVS_SIZES" --iters "$MVS_ITERS" "${mvs_w[@]}"
   bench bench_stereo_fp32 igev_bench_stereo --sizes "$STEREO_SIZES" --iters "$STEREO_ITERS" "${stereo_w[@]}"
   if [[ $BENCH_BF16 == 1 ]]; then
-    bench bench_mvs_bf16 igev_bench --sizes "$MVS_SIZES" --iters "$MVS_ITERS" --bf16 "${mvs_w[@]}"
+    bench bench_mvs_bf16 igev_bench_mvs --sizes "$MVS_SIZES" --iters "$MVS_ITERS" --bf16 "${mvs_w[@]}"
     bench bench_stereo_bf16 igev_bench_stereo --sizes "$STEREO_SIZES" --iters "$STEREO_ITERS" --bf16 "${stereo_w[@]}"
   fi
 fi
 
 # ---------------------------------------------------------------------------------------------
 # 6. OPTIONAL (GPU_TRAIN=1, off by default): training on the GPU.
-# The C++ trainer (mvs/training, apps/train.cc: igev_train --device cuda) reads its data sets
+# The C++ trainer (training/, mvs/training, stereo/training; apps/train.cc: igev_train --device cuda) reads its data sets
 # through igev_io, which needs OpenCV and Open3D: neither exists on the GPU machine, so the
 # network-only build has no trainer. What this step can do there is time training steps of the
 # networks alone (forward in train mode, the authors' loss, backward, AdamW) once a benchmark mode
@@ -461,8 +461,8 @@ fi
 if [[ $GPU_TRAIN == 1 ]]; then
   say ""
   say "## Training (GPU_TRAIN=1)"
-  if "$BUILD_DIR/bin/igev_bench" --help 2>/dev/null | grep -q -- '--train-steps'; then
-    bench train_mvs igev_bench --sizes 5x512x640 --iters 22 --train-steps 20
+  if "$BUILD_DIR/bin/igev_bench_mvs" --help 2>/dev/null | grep -q -- '--train-steps'; then
+    bench train_mvs igev_bench_mvs --sizes 5x512x640 --iters 22 --train-steps 20
   else
     say "- not available: the trainer needs igev_io (OpenCV, Open3D), absent on the GPU machine; see docs/gpu.md"
   fi

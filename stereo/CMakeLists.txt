@@ -1,6 +1,5 @@
 add_subdirectory(core)
-# igev_stereo_net (the IGEV-Stereo network) and igev_stereo_matcher (the pair -> disparity
-# controller) in net.cmake.
+
 # igev_stereo_net: the IGEV-Stereo network (LibTorch + standard library + igev_core only).
 igev_add_library(NAME igev_stereo_net
   SRCS
@@ -12,20 +11,19 @@ igev_add_test(NAME igev_stereo_modules_test CTEST_NAME stereo/stereo_modules_tes
   SRCS stereo_modules_test.cc
   LINK_LIBS igev_stereo_net)
 
-if(TARGET igev_state_dict)
-  igev_add_test(NAME igev_stereo_test CTEST_NAME stereo/igev_stereo_test
-    SRCS igev_stereo_test.cc
-    LINK_LIBS igev_stereo_net igev_state_dict
-    LABELS data)
-  igev_add_test(NAME igev_stereo_shipped_model_test CTEST_NAME stereo/shipped_model_test
-    SRCS shipped_model_test.cc
-    LINK_LIBS igev_stereo_net igev_state_dict igev_checkpoint)
-endif()
+igev_add_test(NAME igev_stereo_test CTEST_NAME stereo/igev_stereo_test
+  SRCS igev_stereo_test.cc
+  LINK_LIBS igev_stereo_net igev_state_dict
+  LABELS data)
 
-# igev_stereo_matcher: the stereo controller (a rectified pair in, a disparity map out), the
-# calibration / depth / point-cloud helpers and RunStereo (the igev_stereo command), joining the
-# network and igev_io; torch stays out of its headers.
-if(NOT IGEV_NETWORK_ONLY AND TARGET igev_io AND TARGET igev_state_dict)
+igev_add_test(NAME igev_stereo_shipped_model_test CTEST_NAME stereo/shipped_model_test
+  SRCS shipped_model_test.cc
+  LINK_LIBS igev_stereo_net igev_state_dict igev_checkpoint)
+
+if(NOT IGEV_NETWORK_ONLY)
+  # igev_stereo_matcher: the stereo controller (a rectified pair in, a disparity map out), the
+  # calibration / depth / point-cloud helpers and RunStereo (the igev_stereo command), joining the
+  # network and igev_io; torch stays out of its headers.
   igev_add_library(NAME igev_stereo_matcher
     SRCS
       stereo_matcher.h stereo_matcher.cc
@@ -37,4 +35,6 @@ if(NOT IGEV_NETWORK_ONLY AND TARGET igev_io AND TARGET igev_state_dict)
     SRCS stereo_matcher_test.cc
     LINK_LIBS igev_stereo_matcher igev_stereo_net igev_state_dict
     LABELS data)
+  # igev_stereo_training: the IGEV-Stereo training task and its data sets.
+  add_subdirectory(training)
 endif()

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "stereo/core/extractor.h"
+#include "stereo/core/forward_util.h"
 #include "stereo/core/submodule.h"
 #include "stereo/core/update.h"
 #include "stereo/stereo_modules.h"
@@ -100,10 +101,9 @@ struct IGEVStereoOutput {
   double last_mean_update = 0;
 };
 
-// Named intermediates for parity tests, keyed like the fixtures' forward hooks
-// ("hook.<module>#<call>.out", ".in0", ".outJ", ".outJ.K"); update-block entries for the first and
-// the last iteration only.
-using IGEVStereoTrace = std::map<std::string, torch::Tensor>;
+// Named intermediates for parity tests, keyed like the fixtures' forward hooks; update-block entries
+// for the first and the last iteration only.
+using IGEVStereoTrace = core::Trace;
 
 // Wall-clock seconds per stage of the last forward() (for the benchmark), summed over iterations.
 struct IGEVStereoTimings {
@@ -156,6 +156,19 @@ class IGEVStereoImpl : public torch::nn::Module {
   torch::nn::Conv3d classifier{nullptr};
 
  private:
+  // The stages of forward() and their results (igev_stereo.cc).
+  struct ForwardContext;
+  struct PairFeatures;
+  struct GruContext;
+  PairFeatures ExtractFeatures(const torch::Tensor& image1, const torch::Tensor& image2, ForwardContext& ctx);
+  torch::Tensor EncodeGeometry(torch::Tensor gwc_volume, const std::vector<torch::Tensor>& features_left,
+                               torch::Tensor* init_disp, ForwardContext& ctx);
+  torch::Tensor InitialUpsamplingWeights(const torch::Tensor& feature_4x, const torch::Tensor& stem_2x,
+                                         ForwardContext& ctx);
+  GruContext ContextNetwork(const torch::Tensor& image1, ForwardContext& ctx);
+  IGEVStereoOutput RunUpdates(const CombinedGeoEncodingVolume& geo_fn, bool fused, GruContext gru,
+                              const torch::Tensor& init_disp, const torch::Tensor& stem_2x, const InputPadder& padder,
+                              bool test_mode, ForwardContext& ctx);
   torch::Tensor UpsampleDisp(const torch::Tensor& disp, const torch::Tensor& mask_feat_4, const torch::Tensor& stem_2x);
   IGEVStereoOptions options_;
   IGEVStereoTimings timings_;

@@ -1,11 +1,28 @@
 #include "io/base/progress.h"
 
+#include <time.h>
+
 #include <cmath>
 #include <cstdio>
 
 #include "io/base/logging.h"
 
 namespace igev {
+
+double ProcessCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void WallCpuTimer::Restart() {
+  wall_.Restart();
+  cpu_start_ = ProcessCpuSeconds();
+}
+
+std::string WallCpuTimer::Format() const {
+  return FormatDuration(WallSeconds()) + " (CPU " + FormatDuration(CpuSeconds()) + ")";
+}
 
 std::string FormatDuration(double seconds) {
   char buf[32];

@@ -19,6 +19,25 @@ class Timer {
   std::chrono::steady_clock::time_point start_;
 };
 
+// CPU seconds of this process, all threads (CLOCK_PROCESS_CPUTIME_ID).
+double ProcessCpuSeconds();
+
+// Wall-clock and process CPU time together: how well a stage uses its threads, and how much a busy
+// machine slows it.
+class WallCpuTimer {
+ public:
+  WallCpuTimer() { Restart(); }
+  void Restart();
+  double WallSeconds() const { return wall_.ElapsedSeconds(); }
+  double CpuSeconds() const { return ProcessCpuSeconds() - cpu_start_; }
+  // "1.2s (CPU 2.3s)".
+  std::string Format() const;
+
+ private:
+  Timer wall_;
+  double cpu_start_ = 0;
+};
+
 // Formats seconds as "1h02m", "3m05s" or "4.2s".
 std::string FormatDuration(double seconds);
 

@@ -1,5 +1,5 @@
 // The IGEV-MVS training task: DTU-layout batches, the authors' MVS loss, depth-error validation.
-#include <ATen/autocast_mode.h>
+#include "mvs/training/mvs_task.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,34 +8,11 @@
 #include "io/base/logging.h"
 #include "mvs/igev_mvs.h"
 #include "mvs/training/dtu_dataset.h"
-#include "mvs/training/losses.h"
-#include "mvs/training/train_task.h"
+#include "stereo/core/autocast.h"
+#include "training/losses.h"
+#include "training/train_task.h"
 
 namespace igev::training {
-
-AutocastScope::AutocastScope(bool enabled, const torch::Device& device) : enabled_(enabled), cuda_(device.is_cuda()) {
-  if (!enabled_) return;
-  if (cuda_) {
-    previous_ = at::autocast::is_enabled();
-    at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
-    at::autocast::set_enabled(true);
-  } else {
-    previous_ = at::autocast::is_cpu_enabled();
-    at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
-    at::autocast::set_cpu_enabled(true);
-  }
-  at::autocast::increment_nesting();
-}
-
-AutocastScope::~AutocastScope() {
-  if (!enabled_) return;
-  if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
-  if (cuda_) {
-    at::autocast::set_enabled(previous_);
-  } else {
-    at::autocast::set_cpu_enabled(previous_);
-  }
-}
 
 namespace {
 
@@ -161,8 +138,8 @@ class MvsTask : public TrainTask {
   // train_mvs.py: model.train(), every BatchNorm (2-D and 3-D, backbone included) on batch statistics.
   void SetTrainMode() override { net_->train(true); }
   std::string metric_name() const override { return "abs_rel"; }
-  std::string val_a_name() const override { return "abs_rel"; }
-  std::string val_b_name() const override { return "within_1pct"; }
+  std::string val_error_name() const override { return "abs_rel"; }
+  std::string val_percent_name() const override { return "within_1pct"; }
 
   StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) override {
     std::vector<MvsSample> samples;
@@ -173,7 +150,7 @@ class MvsTask : public TrainTask {
     const MvsBatch batch = Collate(samples, device_);
     mvs::IGEVMVSOutput out;
     {
-      AutocastScope autocast(options_.bf16, device_);
+      core::AutocastScope autocast(options_.bf16, device_);
       out = net_->forward(batch.images, batch.proj, batch.depth_min, batch.depth_max, /*test_mode=*/false);
     }
     StepOutput result;
@@ -198,7 +175,7 @@ class MvsTask : public TrainTask {
       const MvsBatch batch = Collate({val_->Load(index, nullptr)}, device_);
       mvs::IGEVMVSOutput out;
       {
-        AutocastScope autocast(options_.bf16, device_);
+        core::AutocastScope autocast(options_.bf16, device_);
         out = net_->forward(batch.images, batch.proj, batch.depth_min, batch.depth_max, /*test_mode=*/true);
       }
       const auto [r, w] = DepthFigures(out.depth, batch.depth, batch.mask, &figures.samples);
@@ -206,8 +183,8 @@ class MvsTask : public TrainTask {
       within += w;
     });
     if (figures.samples > 0) {
-      figures.a = rel / figures.samples;
-      figures.b = within / figures.samples;
+      figures.error = rel / figures.samples;
+      figures.percent = within / figures.samples;
     }
     return figures;
   }
@@ -221,8 +198,8 @@ class MvsTask : public TrainTask {
 
 }  // namespace
 
-std::unique_ptr<TrainTask> MakeMvsTask(const TrainOptions& options, const torch::Device& device) {
-  return std::make_unique<MvsTask>(options, device);
+std::unique_ptr<TrainTask> MakeMvsTask(const TrainOptions& options) {
+  return std::make_unique<MvsTask>(options, TrainDevice(options));
 }
 
 }  // namespace igev::training

@@ -17,10 +17,11 @@
 #include "synthetic/datasets.h"
 #include "mvs/igev_mvs.h"
 #include "mvs/training/dtu_dataset.h"
-#include "mvs/training/random.h"
-#include "mvs/training/optimizer.h"
-#include "mvs/training/train_task.h"
-#include "mvs/training/trainer.h"
+#include "mvs/training/mvs_task.h"
+#include "training/random.h"
+#include "training/optimizer.h"
+#include "training/train_task.h"
+#include "training/trainer.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
 #include "tests/testing.h"
@@ -133,7 +134,7 @@ TEST(Trainer, StepsOnAFixedSampleReduceTheLoss) {
   TrainOptions o = TinyOptions(testing::CreateTestDir("fixed_sample"));
   o.robust = false;
   o.color_jitter = false;
-  std::unique_ptr<TrainTask> task = MakeMvsTask(o, torch::kCPU);
+  std::unique_ptr<TrainTask> task = MakeMvsTask(o);
   AdamWOptions adam;
   adam.lr = 5e-4;
   AdamW optimizer(UniqueNamedParameters(task->net()), adam);
@@ -154,7 +155,7 @@ TEST(Trainer, CheckpointLoadsBackStrictlyAndBitExactly) {
   const std::string out = testing::CreateTestDir("ckpt");
   TrainOptions o = TinyOptions(out);
   o.steps = 1;
-  const TrainSummary s = RunTraining(o);
+  const TrainSummary s = RunTraining(o, MakeMvsTask);
   ASSERT_EQ(s.last_step, 1);
   const std::string ckpt = FindLatestCheckpoint(out);
   ASSERT_EQ(ckpt, JoinPath(out, "checkpoints/step_0000001.ckpt"));
@@ -190,17 +191,17 @@ TEST(Trainer, CheckpointLoadsBackStrictlyAndBitExactly) {
   e.val_data_dir = TinyMvsSet();
   e.val_samples = 0;
   e.val_iterations = 2;
-  const TrainSummary with_training_set = RunTraining(e);
+  const TrainSummary with_training_set = RunTraining(e, MakeMvsTask);
   e.data_dir = "";
-  const TrainSummary alone = RunTraining(e);
+  const TrainSummary alone = RunTraining(e, MakeMvsTask);
   EXPECT_EQ(alone.val_count, 10);  // 2 scans x 5 reference views, one light
   EXPECT_EQ(alone.val_count, with_training_set.val_count);
-  EXPECT_GT(alone.val_a, 0.0);
-  EXPECT_NEAR(alone.val_a, with_training_set.val_a, 1e-9 * with_training_set.val_a);
-  EXPECT_NEAR(alone.val_b, with_training_set.val_b, 1e-9);
+  EXPECT_GT(alone.val_error, 0.0);
+  EXPECT_NEAR(alone.val_error, with_training_set.val_error, 1e-9 * with_training_set.val_error);
+  EXPECT_NEAR(alone.val_percent, with_training_set.val_percent, 1e-9);
   e.eval_only = false;
   e.output_dir = out;
-  EXPECT_THROW(RunTraining(e), Error);
+  EXPECT_THROW(RunTraining(e, MakeMvsTask), Error);
 }
 
 TEST(Trainer, ResumeReproducesTheNextStep) {
@@ -208,14 +209,14 @@ TEST(Trainer, ResumeReproducesTheNextStep) {
   const std::string resumed = testing::CreateTestDir("resumed");
   TrainOptions a = TinyOptions(straight);
   a.steps = 3;
-  RunTraining(a);
+  RunTraining(a, MakeMvsTask);
   TrainOptions b = TinyOptions(resumed);
   b.steps = 3;  // the same schedule; this invocation stops after 2 steps
   b.run_steps = 2;
-  RunTraining(b);
+  RunTraining(b, MakeMvsTask);
   b.run_steps = 0;
   b.resume = "auto";
-  const TrainSummary s = RunTraining(b);
+  const TrainSummary s = RunTraining(b, MakeMvsTask);
   EXPECT_EQ(s.first_step, 2);
   EXPECT_EQ(s.last_step, 3);
   const std::string ca = JoinPath(straight, "checkpoints/step_0000003"), cb = JoinPath(resumed, "checkpoints/step_0000003");

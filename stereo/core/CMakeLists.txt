@@ -1,6 +1,3 @@
-# Two owners, two fragments:
-#   state_dict.cmake -> igev_state_dict: checkpoint tensors -> torch::Tensor, strict state_dict loading.
-#   layers.cmake     -> igev_core: LibTorch layers shared by IGEV-Stereo and IGEV-MVS (links igev_state_dict).
 # igev_state_dict: checkpoint tensors -> torch::Tensor, strict state_dict loading, saving in the
 # authors' checkpoint format. LibTorch + igev_checkpoint (std only) + igev_base.
 igev_add_library(NAME igev_state_dict
@@ -10,13 +7,10 @@ igev_add_library(NAME igev_state_dict
 igev_add_test(NAME igev_core_state_dict_test CTEST_NAME core/state_dict_test
   SRCS state_dict_test.cc
   LINK_LIBS igev_state_dict)
+
 # igev_core: LibTorch layers shared by IGEV-Stereo and IGEV-MVS (submodule, update block, feature
-# backbone, resampling helpers, runtime settings). LibTorch + standard library + igev_base only;
-# links igev_state_dict (checkpoint loading) when that fragment is present.
-set(IGEV_CORE_STATE_DICT_LIB "")
-if(TARGET igev_state_dict)
-  set(IGEV_CORE_STATE_DICT_LIB igev_state_dict)
-endif()
+# backbone, resampling helpers, forward() helpers, runtime settings). LibTorch + standard library +
+# igev_base + igev_state_dict only.
 igev_add_library(NAME igev_core
   SRCS
     submodule.h submodule.cc
@@ -24,12 +18,13 @@ igev_add_library(NAME igev_core
     sampling.h sampling.cc
     update.h update.cc
     extractor.h extractor.cc
+    forward_util.h forward_util.cc
     runtime.h runtime.cc
     cpu_allocator.h cpu_allocator.cc
     module_util.h module_util.cc
     fast_ops.h fast_ops.cc
     winograd_conv.h winograd_conv.cc
-  PUBLIC_LINK_LIBS igev_base ${TORCH_LIBRARIES} ${IGEV_CORE_STATE_DICT_LIB})
+  PUBLIC_LINK_LIBS igev_base ${TORCH_LIBRARIES} igev_state_dict)
 
 igev_add_test(NAME igev_core_layers_test CTEST_NAME stereo/core/layers_test
   SRCS layers_test.cc

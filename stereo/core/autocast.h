@@ -1,5 +1,6 @@
-// The opt-in bfloat16 inference mode of both networks (IGEVMVSOptions.bf16, IGEVStereoOptions.bf16):
-// LibTorch CPU autocast, switched on and off per stage by their forward().
+// bfloat16 autocast: the opt-in inference mode of both networks (IGEVMVSOptions.bf16,
+// IGEVStereoOptions.bf16: CPU autocast switched on and off per stage by their forward()), and the
+// training forward's region-wide autocast (TrainOptions.bf16, CPU or CUDA).
 #pragma once
 
 #include <ATen/autocast_mode.h>
@@ -46,6 +47,41 @@ class Bf16Autocast {
   bool enabled_;
   bool previous_enabled_ = false;
   at::ScalarType previous_dtype_ = at::kBFloat16;
+};
+
+// bfloat16 autocast of the enclosed region on the device's autocast (CPU or CUDA) when enabled;
+// the previous state comes back on destruction.
+class AutocastScope {
+ public:
+  AutocastScope(bool enabled, const torch::Device& device) : enabled_(enabled), cuda_(device.is_cuda()) {
+    if (!enabled_) return;
+    if (cuda_) {
+      previous_ = at::autocast::is_enabled();
+      at::autocast::set_autocast_gpu_dtype(at::kBFloat16);
+      at::autocast::set_enabled(true);
+    } else {
+      previous_ = at::autocast::is_cpu_enabled();
+      at::autocast::set_autocast_cpu_dtype(at::kBFloat16);
+      at::autocast::set_cpu_enabled(true);
+    }
+    at::autocast::increment_nesting();
+  }
+  ~AutocastScope() {
+    if (!enabled_) return;
+    if (at::autocast::decrement_nesting() == 0) at::autocast::clear_cache();
+    if (cuda_) {
+      at::autocast::set_enabled(previous_);
+    } else {
+      at::autocast::set_cpu_enabled(previous_);
+    }
+  }
+  AutocastScope(const AutocastScope&) = delete;
+  AutocastScope& operator=(const AutocastScope&) = delete;
+
+ private:
+  bool enabled_;
+  bool cuda_;
+  bool previous_ = false;
 };
 
 }  // namespace igev::core

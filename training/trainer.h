@@ -1,4 +1,4 @@
-// The C++ trainer of IGEV-MVS and IGEV-Stereo (igev_train): the authors' losses, AdamW, one-cycle LR,
+// The C++ training loop of IGEV-MVS and IGEV-Stereo (igev_train): the authors' losses, AdamW, one-cycle LR,
 // gradient clipping and augmentations (../shared/docs/igev_reference.md section 9), checkpoints in
 // the authors' format with exact resume, validation, CSV logs and a curve plot. torch-free header.
 //
@@ -16,13 +16,20 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "io/checkpoint/torch_archive.h"
-#include "mvs/training/schedule.h"
+#include "training/schedule.h"
 
 namespace igev::training {
+
+class TrainTask;  // training/train_task.h
+struct TrainOptions;
+// Builds a network's task: mvs/training/mvs_task.h MakeMvsTask, stereo/training/stereo_task.h
+// MakeStereoTask.
+using TaskFactory = std::unique_ptr<TrainTask> (*)(const TrainOptions& options);
 
 enum class TrainKind { kMvs, kStereo };
 
@@ -95,13 +102,14 @@ struct TrainSummary {
   std::string last_checkpoint;
   bool interrupted = false;    // stopped by SIGINT / SIGTERM (a checkpoint was written)
   // The last validation's figures (MVS: abs_rel, within_1pct; stereo: epe, bad3_pct), if any.
-  double val_a = 0, val_b = 0;
+  double val_error = 0, val_percent = 0;
   int val_count = 0;
-  std::string val_a_name, val_b_name;
+  std::string val_error_name, val_percent_name;
 };
 
-// Runs (or resumes) training; throws igev::Error / igev::DataError on bad options or data.
-TrainSummary RunTraining(const TrainOptions& options);
+// Runs (or resumes) training of the network make_task builds (options.kind names it in the logs);
+// throws igev::Error / igev::DataError on bad options or data.
+TrainSummary RunTraining(const TrainOptions& options, TaskFactory make_task);
 
 // Converts a checkpoint in the authors' format to another one with floating tensors stored as
 // float16 where that is exact enough (|x| <= 65504; others stay float32), for shipping. Loading

@@ -1,6 +1,6 @@
-// Internal interface between the generic training loop (trainer.cc) and the two networks' tasks
-// (mvs_task.cc, stereo_task.cc): building the network, loading a batch, the forward + loss, and
-// the validation figures. Also used by the tests to run single steps.
+// The interface between the generic training loop (trainer.cc) and a network's task
+// (mvs/training/mvs_task.cc, stereo/training/stereo_task.cc): building the network, loading a batch,
+// the forward + loss, and the validation figures. Also used by the tests to run single steps.
 #pragma once
 
 #include <torch/torch.h>
@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "mvs/training/trainer.h"
+#include "training/trainer.h"
 
 namespace igev::training {
 
@@ -20,8 +20,10 @@ struct StepOutput {
   double metric = 0;    // the training batch figure (MVS abs-rel, stereo EPE) of the final prediction
 };
 
+// The two figures a validation reports, named by the task (val_error_name, val_percent_name).
 struct ValFigures {
-  double a = 0, b = 0;  // MVS: abs_rel, within_1pct; stereo: epe, bad3
+  double error = 0;    // MVS: abs_rel; stereo: EPE
+  double percent = 0;  // MVS: within 1% of the depth; stereo: bad-3
   int samples = 0;
 };
 
@@ -41,27 +43,12 @@ class TrainTask {
   virtual ValFigures Validate(int samples, int iterations) = 0;
   // Column names of the training metric and the two validation figures.
   virtual std::string metric_name() const = 0;
-  virtual std::string val_a_name() const = 0;
-  virtual std::string val_b_name() const = 0;
+  virtual std::string val_error_name() const = 0;
+  virtual std::string val_percent_name() const = 0;
 };
 
-std::unique_ptr<TrainTask> MakeMvsTask(const TrainOptions& options, const torch::Device& device);
-// Throws igev::Error if the project was built without the stereo network.
-std::unique_ptr<TrainTask> MakeStereoTask(const TrainOptions& options, const torch::Device& device);
-
-// bfloat16 autocast of the enclosed region on the device's autocast (CPU or CUDA) when enabled.
-class AutocastScope {
- public:
-  AutocastScope(bool enabled, const torch::Device& device);
-  ~AutocastScope();
-  AutocastScope(const AutocastScope&) = delete;
-  AutocastScope& operator=(const AutocastScope&) = delete;
-
- private:
-  bool enabled_;
-  bool cuda_;
-  bool previous_ = false;
-};
+// The device TrainOptions.device names; throws igev::Error for a bad or unavailable one.
+torch::Device TrainDevice(const TrainOptions& options);
 
 // The validation loop both tasks share: `evaluate(index)` for `samples` indices spread evenly over
 // a held-out set of `set_size` (all of it when samples <= 0), with `net` in eval mode at

@@ -13,7 +13,7 @@
 
 #include <vector>
 
-#include "mvs/training/random.h"
+#include "training/random.h"
 
 namespace igev::training {
 

@@ -1,4 +1,4 @@
-#include "mvs/training/optimizer.h"
+#include "training/optimizer.h"
 
 #include <cmath>
 #include <map>

@@ -1,4 +1,4 @@
-#include "mvs/training/losses.h"
+#include "training/losses.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "mvs/training/augment.h"
+#include "training/augment.h"
 
 #include <opencv2/imgproc.hpp>
 

@@ -1,26 +1,20 @@
-// The IGEV-Stereo training task (built when the stereo network library exists): Scene Flow / KITTI /
-// Middlebury batches with the authors' augmentor, the authors' stereo loss, freeze_bn, EPE / bad-3.
+// The IGEV-Stereo training task: Scene Flow / KITTI / Middlebury batches with the authors'
+// augmentor, the authors' stereo loss, freeze_bn, EPE / bad-3.
+#include "stereo/training/stereo_task.h"
+
 #include <algorithm>
 #include <cmath>
 
 #include "io/base/check.h"
 #include "io/base/logging.h"
-#include "mvs/training/train_task.h"
-
-#ifdef IGEV_HAVE_STEREO_NET
-#include "mvs/training/losses.h"
-#include "mvs/training/stereo_dataset.h"
+#include "stereo/core/autocast.h"
 #include "stereo/igev_stereo.h"
-#endif
+#include "stereo/training/stereo_dataset.h"
+#include "training/losses.h"
+#include "training/train_task.h"
 
 namespace igev::training {
 
-#ifndef IGEV_HAVE_STEREO_NET
-std::unique_ptr<TrainTask> MakeStereoTask(const TrainOptions&, const torch::Device&) {
-  THROW_CHECK(false) << "this build has no IGEV-Stereo network (igev_stereo_net): stereo training is unavailable";
-  return nullptr;
-}
-#else
 namespace {
 
 torch::Tensor ImageTensor(const cv::Mat& rgb) {
@@ -93,8 +87,8 @@ class StereoTask : public TrainTask {
   std::string name() const override { return "igev_stereo"; }
   int64_t train_size() const override { return train_ ? train_->size() : 0; }
   std::string metric_name() const override { return "epe"; }
-  std::string val_a_name() const override { return "epe"; }
-  std::string val_b_name() const override { return "bad3_pct"; }
+  std::string val_error_name() const override { return "epe"; }
+  std::string val_percent_name() const override { return "bad3_pct"; }
 
   // train_stereo.py: model.train(); model.module.freeze_bn() puts every BatchNorm2d in eval mode
   // (running statistics used and not updated; affine parameters still trained). BatchNorm3d trains.
@@ -117,7 +111,7 @@ class StereoTask : public TrainTask {
     const StereoBatch batch = Collate(samples, device_);
     stereo::IGEVStereoOutput out;
     {
-      AutocastScope autocast(options_.bf16, device_);
+      core::AutocastScope autocast(options_.bf16, device_);
       out = net_->forward(batch.left, batch.right, /*test_mode=*/false);
     }
     StepOutput result;
@@ -143,7 +137,7 @@ class StereoTask : public TrainTask {
       const StereoBatch batch = Collate({val_->Load(index)}, device_);
       stereo::IGEVStereoOutput out;
       {
-        AutocastScope autocast(options_.bf16, device_);
+        core::AutocastScope autocast(options_.bf16, device_);
         out = net_->forward(batch.left, batch.right, /*test_mode=*/true);
       }
       const torch::Tensor sel = (batch.valid.unsqueeze(1) >= 0.5).logical_and(batch.disparity.abs() < 192);
@@ -155,8 +149,8 @@ class StereoTask : public TrainTask {
       ++figures.samples;
     });
     if (figures.samples > 0) {
-      figures.a = epe / figures.samples;
-      figures.b = 100.0 * bad / pixels;
+      figures.error = epe / figures.samples;
+      figures.percent = 100.0 * bad / pixels;
     }
     return figures;
   }
@@ -171,9 +165,8 @@ class StereoTask : public TrainTask {
 
 }  // namespace
 
-std::unique_ptr<TrainTask> MakeStereoTask(const TrainOptions& options, const torch::Device& device) {
-  return std::make_unique<StereoTask>(options, device);
+std::unique_ptr<TrainTask> MakeStereoTask(const TrainOptions& options) {
+  return std::make_unique<StereoTask>(options, TrainDevice(options));
 }
-#endif
 
 }  // namespace igev::training

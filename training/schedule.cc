@@ -1,4 +1,4 @@
-#include "mvs/training/schedule.h"
+#include "training/schedule.h"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "mvs/training/trainer.h"
+#include "training/trainer.h"
 
 #include <torch/torch.h>
 
@@ -20,10 +20,10 @@
 #include "io/base/logging.h"
 #include "io/base/progress.h"
 #include "io/checkpoint/torch_archive.h"
-#include "mvs/training/optimizer.h"
-#include "mvs/training/random.h"
-#include "mvs/training/train_log.h"
-#include "mvs/training/train_task.h"
+#include "training/optimizer.h"
+#include "training/random.h"
+#include "training/train_log.h"
+#include "training/train_task.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
 
@@ -255,15 +255,17 @@ void AverageCheckpoints(const std::vector<std::string>& inputs, std::vector<doub
   WriteShippable(mean, output, fp16, source + ")");
 }
 
-TrainSummary RunTraining(const TrainOptions& options_in) {
+torch::Device TrainDevice(const TrainOptions& options) { return ParseDevice(options.device); }
+
+TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) {
   TrainOptions options = options_in;
   options.Check();
   const int threads = core::SetNumThreads(options.threads);
   const torch::Device device = ParseDevice(options.device);
   torch::manual_seed(options.seed);  // initial weights
   LogHeading(std::string("Training ") + (options.kind == TrainKind::kMvs ? "IGEV-MVS" : "IGEV-Stereo"));
-  std::unique_ptr<TrainTask> task =
-      options.kind == TrainKind::kMvs ? MakeMvsTask(options, device) : MakeStereoTask(options, device);
+  THROW_CHECK(make_task != nullptr) << "RunTraining: no task factory";
+  std::unique_ptr<TrainTask> task = make_task(options);
   torch::nn::Module& net = task->net();
 
   // ---- Resume or initialise.
@@ -320,18 +322,18 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
   net.to(device);
 
   TrainSummary summary;
-  summary.val_a_name = task->val_a_name();
-  summary.val_b_name = task->val_b_name();
+  summary.val_error_name = task->val_error_name();
+  summary.val_percent_name = task->val_percent_name();
   if (options.eval_only) {
     Timer timer;
     const ValFigures v = task->Validate(options.val_samples, options.val_iterations);
-    summary.val_a = v.a;
-    summary.val_b = v.b;
+    summary.val_error = v.error;
+    summary.val_percent = v.percent;
     summary.val_count = v.samples;
     summary.first_step = summary.last_step = state.step;
     summary.seconds = timer.ElapsedSeconds();
-    LOG_INFO << "evaluation on " << options.val_data_dir << ": " << task->val_a_name() << " " << Fixed(v.a, 5) << ", "
-             << task->val_b_name() << " " << Fixed(v.b, 4) << " (" << v.samples << " samples, "
+    LOG_INFO << "evaluation on " << options.val_data_dir << ": " << task->val_error_name() << " " << Fixed(v.error, 5) << ", "
+             << task->val_percent_name() << " " << Fixed(v.percent, 4) << " (" << v.samples << " samples, "
              << options.val_iterations << " iterations, " << FormatDuration(summary.seconds) << ")";
     return summary;
   }
@@ -346,7 +348,7 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
            << LrScheduleModeName(options.lr_schedule) << ", total " << cycle.total_steps << "), threads " << threads
            << ", device " << options.device << (options.bf16 ? ", bf16 autocast" : "");
 
-  TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_a_name(), task->val_b_name());
+  TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_error_name(), task->val_percent_name());
   summary.first_step = summary.last_step = state.step;
   g_stop_signal.store(0);
   auto old_int = std::signal(SIGINT, HandleStopSignal);
@@ -356,12 +358,12 @@ TrainSummary RunTraining(const TrainOptions& options_in) {
     if (options.val_data_dir.empty()) return;
     Timer timer;
     const ValFigures v = task->Validate(options.val_samples, options.val_iterations);
-    log.Add(ValRecord{step, v.a, v.b, timer.ElapsedSeconds()});
-    summary.val_a = v.a;
-    summary.val_b = v.b;
+    log.Add(ValRecord{step, v.error, v.percent, timer.ElapsedSeconds()});
+    summary.val_error = v.error;
+    summary.val_percent = v.percent;
     summary.val_count = v.samples;
-    LOG_INFO << "validation at step " << step << ": " << task->val_a_name() << " " << Fixed(v.a, 5) << ", "
-             << task->val_b_name() << " " << Fixed(v.b, 4) << " (" << v.samples << " samples, "
+    LOG_INFO << "validation at step " << step << ": " << task->val_error_name() << " " << Fixed(v.error, 5) << ", "
+             << task->val_percent_name() << " " << Fixed(v.percent, 4) << " (" << v.samples << " samples, "
              << FormatDuration(timer.ElapsedSeconds()) << ")";
   };
   auto checkpoint = [&](int64_t step, double elapsed) {

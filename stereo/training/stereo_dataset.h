@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "mvs/training/augment.h"
-#include "mvs/training/random.h"
+#include "training/augment.h"
+#include "training/random.h"
 
 namespace igev::training {
 

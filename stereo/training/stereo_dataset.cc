@@ -1,4 +1,4 @@
-#include "mvs/training/stereo_dataset.h"
+#include "stereo/training/stereo_dataset.h"
 
 #include <opencv2/imgproc.hpp>
 

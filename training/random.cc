@@ -1,4 +1,4 @@
-#include "mvs/training/random.h"
+#include "training/random.h"
 
 #include <numeric>
 
