@@ -152,7 +152,7 @@ int main(int argc, char** argv) {
         if (depth.input_scale <= 0) depth.input_scale = ckpt::RecommendedInputScale(depth.weights);
         owned.push_back(std::make_unique<IgevMvsMethod>(depth));
       } else if (m == "sgbm") {
-        stereo_methods.push_back(std::make_unique<eval::SgbmStereoMethod>(sgbm, eval::StereoDataset::kMiddlebury2001));
+        stereo_methods.push_back(std::make_unique<eval::SgbmStereoMethod>(sgbm, io::StereoDataset::kMiddlebury2001));
         owned.push_back(std::make_unique<eval::NearestPairMethod>(stereo_methods.back().get(), "sgbm"));
       } else if (m == "stereo") {
         stereo_options.weights = stereo_weights.empty() ? apps::DefaultModelPath("igev_stereo") : stereo_weights;

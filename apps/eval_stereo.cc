@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   app.add_option("--dataset", dataset, "kitti | middlebury2014 | middlebury2001 (2001-2006 PNG sets) | eth3d | sceneflow")
       ->required()
       ->check(CLI::IsMember({"kitti", "middlebury2014", "middlebury2001", "eth3d", "sceneflow"}));
-  app.add_option("--root", options.root, "Dataset folder (layouts: eval/stereo_datasets.h)")->required();
+  app.add_option("--root", options.root, "Dataset folder (layouts: io/stereo_datasets.h)")->required();
   app.add_option("--method", method, "sgbm | igev | both (igev always runs with sgbm beside it)")
       ->check(CLI::IsMember({"sgbm", "igev", "both"}));
   app.add_option("--out", options.out_dir, "Output folder for the tables and maps (default: print only)");
@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   sgbm.fill_invalid = !no_fill;
 
   return igev::apps::RunReportingErrors("igev_eval_stereo", [&] {
-    options.dataset = eval::ParseStereoDataset(dataset);
+    options.dataset = io::ParseStereoDataset(dataset);
     sgbm.mode = eval::ParseSgbmMode(sgbm_mode);
     std::vector<std::unique_ptr<eval::StereoMethod>> owned;
     owned.push_back(std::make_unique<eval::SgbmStereoMethod>(sgbm, options.dataset, max_disp));

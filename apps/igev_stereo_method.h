@@ -16,7 +16,7 @@ class IgevStereoMethod : public eval::StereoMethod {
   explicit IgevStereoMethod(const stereo::StereoMatcherOptions& options) : matcher_(options) {}
   std::string name() const override { return "igev"; }
   std::string description() const override;
-  cv::Mat Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const eval::StereoSampleInfo&) override {
+  cv::Mat Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const io::StereoSampleInfo&) override {
     return matcher_.Match(left_rgb, right_rgb);
   }
 

@@ -70,7 +70,7 @@ cv::Mat NearestPairMethod::Compute(const io::MultiBaselineSet& set, const MultiV
   const bool has_right = ref + 1 < static_cast<int>(set.view_paths.size());
   const cv::Mat reference = io::ReadImageRgb(set.view_paths[ref]);
   const cv::Mat neighbour = io::ReadImageRgb(set.view_paths[has_right ? ref + 1 : ref - 1]);
-  StereoSampleInfo info;
+  io::StereoSampleInfo info;
   info.name = set.name;
   info.left_path = set.view_paths[ref];
   info.right_path = set.view_paths[has_right ? ref + 1 : ref - 1];

@@ -47,7 +47,7 @@ TEST(MultiViewEval, ScoresTsukubaAndWritesTables) {
   options.sets = {dir};
   options.mask_path = all_mask;
   options.out_dir = testing::CreateTestDir("multiview_eval");
-  SgbmStereoMethod sgbm(SgbmOptions{}, StereoDataset::kMiddlebury2001);
+  SgbmStereoMethod sgbm(SgbmOptions{}, io::StereoDataset::kMiddlebury2001);
   NearestPairMethod sgbm_pair(&sgbm, "sgbm");
   OffsetMethod exact(0.0f), off(2.5f);
   const MultiViewEvalReport report = RunMultiViewEval(options, {&sgbm_pair, &exact, &off});
@@ -81,7 +81,7 @@ TEST(MultiViewEval, MirrorsAReferenceWithoutARightNeighbour) {
   IGEV_SHARED_OR_SKIP(dir, "data/middlebury-tsukuba-5view");
   // col3 matched against col2 through mirroring must agree with col3/col4 for most pixels.
   io::MultiBaselineSet set = io::ReadMultiBaselineSet(dir);
-  SgbmStereoMethod sgbm(SgbmOptions{}, StereoDataset::kMiddlebury2001);
+  SgbmStereoMethod sgbm(SgbmOptions{}, io::StereoDataset::kMiddlebury2001);
   NearestPairMethod pair(&sgbm, "sgbm");
   MultiViewContext context;
   const cv::Mat right = pair.Compute(set, context);

@@ -51,13 +51,13 @@ bool FillLine(float* v, int n, int step) {
 
 }  // namespace
 
-double SgbmDefaultMaxDisparity(StereoDataset dataset) {
+double SgbmDefaultMaxDisparity(io::StereoDataset dataset) {
   switch (dataset) {
-    case StereoDataset::kKitti:
-    case StereoDataset::kSceneFlow: return 191;
-    case StereoDataset::kEth3d: return 63;
-    case StereoDataset::kMiddlebury2014:
-    case StereoDataset::kMiddlebury2001: return 255;
+    case io::StereoDataset::kKitti:
+    case io::StereoDataset::kSceneFlow: return 191;
+    case io::StereoDataset::kEth3d: return 63;
+    case io::StereoDataset::kMiddlebury2014:
+    case io::StereoDataset::kMiddlebury2001: return 255;
   }
   return 191;
 }

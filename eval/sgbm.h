@@ -26,14 +26,14 @@
 
 #include <opencv2/core.hpp>
 
-#include "eval/stereo_datasets.h"
+#include "io/stereo_datasets.h"
 
 namespace igev::eval {
 
 // Maximum disparity assumed for a pair whose dataset states none: KITTI 191 and Scene Flow 191 (the
 // authors' max_disp 192 volume), ETH3D 63 (two-view GT stays below 64), Middlebury 2014 / v2 /
 // 2005-2006 always carry their own bound (calib.txt ndisp, info.txt, 255 / scale).
-double SgbmDefaultMaxDisparity(StereoDataset dataset);
+double SgbmDefaultMaxDisparity(io::StereoDataset dataset);
 
 enum class SgbmMode { kSgbm, kHH, kSgbm3Way, kHH4 };
 std::string SgbmModeName(SgbmMode mode);     // "sgbm", "hh", "3way", "hh4"

@@ -8,7 +8,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "eval/stereo_datasets.h"
+#include "io/stereo_datasets.h"
 #include "eval/stereo_metrics.h"
 #include "io/base/check.h"
 #include "io/image_io.h"
@@ -113,12 +113,12 @@ TEST(Sgbm, BadInputThrows) {
 // scores about 94 %.
 TEST(Sgbm, MiddleburyTeddyBad2Bound) {
   IGEV_SHARED_OR_SKIP(root, "data/middlebury2014-Q");
-  StereoSampleInfo info;
-  for (const auto& i : ListStereoSamples(StereoDataset::kMiddlebury2014, root)) {
+  io::StereoSampleInfo info;
+  for (const auto& i : io::ListStereoSamples(io::StereoDataset::kMiddlebury2014, root)) {
     if (i.name == "Teddy") info = i;
   }
   ASSERT_EQ(info.name, "Teddy");
-  const StereoSample sample = LoadStereoSample(info);
+  const io::StereoSample sample = io::LoadStereoSample(info);
   const cv::Mat left = io::ReadImageRgb(info.left_path), right = io::ReadImageRgb(info.right_path);
   SgbmMatcher matcher;
   const cv::Mat d = matcher.Match(left, right, info.max_disparity);

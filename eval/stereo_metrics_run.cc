@@ -118,18 +118,18 @@ cv::Mat ToKittiPng16(const cv::Mat& disp) {
 
 }  // namespace
 
-StereoBenchmark BenchmarkOf(StereoDataset dataset) {
+StereoBenchmark BenchmarkOf(io::StereoDataset dataset) {
   switch (dataset) {
-    case StereoDataset::kKitti: return StereoBenchmark::kKitti;
-    case StereoDataset::kSceneFlow: return StereoBenchmark::kSceneFlow;
-    case StereoDataset::kEth3d: return StereoBenchmark::kEth3d;
-    case StereoDataset::kMiddlebury2014:
-    case StereoDataset::kMiddlebury2001: return StereoBenchmark::kMiddlebury;
+    case io::StereoDataset::kKitti: return StereoBenchmark::kKitti;
+    case io::StereoDataset::kSceneFlow: return StereoBenchmark::kSceneFlow;
+    case io::StereoDataset::kEth3d: return StereoBenchmark::kEth3d;
+    case io::StereoDataset::kMiddlebury2014:
+    case io::StereoDataset::kMiddlebury2001: return StereoBenchmark::kMiddlebury;
   }
   return StereoBenchmark::kMiddlebury;
 }
 
-SgbmStereoMethod::SgbmStereoMethod(const SgbmOptions& options, StereoDataset dataset, double max_disparity_override)
+SgbmStereoMethod::SgbmStereoMethod(const SgbmOptions& options, io::StereoDataset dataset, double max_disparity_override)
     : matcher_(options), dataset_(dataset), max_disparity_override_(max_disparity_override) {}
 
 std::string SgbmStereoMethod::description() const {
@@ -149,7 +149,7 @@ std::string SgbmStereoMethod::description() const {
   return out.str();
 }
 
-cv::Mat SgbmStereoMethod::Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const StereoSampleInfo& info) {
+cv::Mat SgbmStereoMethod::Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const io::StereoSampleInfo& info) {
   double max_disp = max_disparity_override_;
   if (max_disp <= 0) max_disp = info.max_disparity > 0 ? info.max_disparity : SgbmDefaultMaxDisparity(dataset_);
   return matcher_.Match(left_rgb, right_rgb, max_disp);
@@ -171,11 +171,11 @@ StereoEvalReport RunStereoEval(const StereoEvalOptions& options, const std::vect
   report.root = options.root;
   report.metrics = options.metrics;
 
-  std::vector<StereoSampleInfo> infos = ListStereoSamples(options.dataset, options.root, options.dataset_options);
+  std::vector<io::StereoSampleInfo> infos = io::ListStereoSamples(options.dataset, options.root, options.dataset_options);
   if (!options.only_pairs.empty()) {
-    std::vector<StereoSampleInfo> kept;
+    std::vector<io::StereoSampleInfo> kept;
     for (const std::string& name : options.only_pairs) {
-      auto it = std::find_if(infos.begin(), infos.end(), [&](const StereoSampleInfo& i) { return i.name == name; });
+      auto it = std::find_if(infos.begin(), infos.end(), [&](const io::StereoSampleInfo& i) { return i.name == name; });
       if (it == infos.end()) THROW_DATA_ERROR(options.root) << "no pair named '" << name << "'";
       kept.push_back(*it);
     }
@@ -190,18 +190,18 @@ StereoEvalReport RunStereoEval(const StereoEvalOptions& options, const std::vect
       for (StereoMethod* m : methods) CreateDirs(JoinPath(options.out_dir, m->name()));
     }
   }
-  LogHeading("Stereo evaluation: " + StereoDatasetName(options.dataset) + " (" + std::to_string(infos.size()) +
+  LogHeading("Stereo evaluation: " + io::StereoDatasetName(options.dataset) + " (" + std::to_string(infos.size()) +
              " pairs, " + options.root + ")");
   for (StereoMethod* m : methods) LOG_INFO << m->name() << ": " << m->description();
 
   ProgressReporter progress("stereo eval", static_cast<int>(infos.size()));
-  for (const StereoSampleInfo& info : infos) {
+  for (const io::StereoSampleInfo& info : infos) {
     report.pairs.push_back(info.name);
-    StereoSample sample;
+    io::StereoSample sample;
     cv::Mat left, right;
     std::string load_error;
     try {
-      sample = LoadStereoSample(info);
+      sample = io::LoadStereoSample(info);
       left = io::ReadImageRgb(info.left_path);
       right = io::ReadImageRgb(info.right_path);
     } catch (const std::exception& e) {
@@ -294,7 +294,7 @@ void SummarizeStereoReport(StereoEvalReport* report, const std::vector<StereoMet
 std::string StereoReportMarkdown(const StereoEvalReport& report) {
   std::ostringstream md;
   const auto headlines = AuthorsProtocol(BenchmarkOf(report.dataset));
-  md << "# Stereo evaluation: " << StereoDatasetName(report.dataset) << "\n\n";
+  md << "# Stereo evaluation: " << io::StereoDatasetName(report.dataset) << "\n\n";
   md << "Dataset folder `" << report.root << "`, " << report.pairs.size() << " pairs.\n\n";
   md << "err = |pred - gt| in pixels, evaluated where the GT is known";
   if (report.metrics.max_gt_disparity > 0) md << " and |gt| < " << report.metrics.max_gt_disparity;
@@ -349,7 +349,7 @@ std::string StereoReportMarkdown(const StereoEvalReport& report) {
 std::string StereoReportCsv(const StereoEvalReport& report) {
   std::ostringstream csv;
   csv << "dataset,pair,method,region,aggregation,pixels,epe,bad1,bad2,bad3,bad4,d1_kitti,d1_3px,seconds,status\n";
-  const std::string dataset = StereoDatasetName(report.dataset);
+  const std::string dataset = io::StereoDatasetName(report.dataset);
   auto quote = [](std::string s) {
     std::replace(s.begin(), s.end(), '"', '\'');
     return "\"" + s + "\"";
@@ -382,7 +382,7 @@ std::string StereoReportCsv(const StereoEvalReport& report) {
 
 std::string StereoReportJson(const StereoEvalReport& report) {
   nlohmann::json j;
-  j["dataset"] = StereoDatasetName(report.dataset);
+  j["dataset"] = io::StereoDatasetName(report.dataset);
   j["root"] = report.root;
   j["metrics"] = {{"max_gt_disparity", report.metrics.max_gt_disparity},
                   {"d1_abs_px", report.metrics.d1_abs_px},

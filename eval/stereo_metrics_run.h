@@ -21,7 +21,7 @@
 #include <opencv2/core.hpp>
 
 #include "eval/sgbm.h"
-#include "eval/stereo_datasets.h"
+#include "io/stereo_datasets.h"
 #include "eval/stereo_metrics.h"
 
 namespace igev::eval {
@@ -35,28 +35,28 @@ class StereoMethod {
   // One line describing the configuration (written into the reports).
   virtual std::string description() const = 0;
   // left/right: CV_8UC3 RGB of one size. Returns the left disparity, CV_32FC1 of that size.
-  virtual cv::Mat Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const StereoSampleInfo& info) = 0;
+  virtual cv::Mat Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const io::StereoSampleInfo& info) = 0;
 };
 
 // SGBM as a StereoMethod: numDisparities from the pair's max disparity, or the dataset's default.
 class SgbmStereoMethod : public StereoMethod {
  public:
-  SgbmStereoMethod(const SgbmOptions& options, StereoDataset dataset, double max_disparity_override = 0);
+  SgbmStereoMethod(const SgbmOptions& options, io::StereoDataset dataset, double max_disparity_override = 0);
   std::string name() const override { return "sgbm"; }
   std::string description() const override;
-  cv::Mat Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const StereoSampleInfo& info) override;
+  cv::Mat Compute(const cv::Mat& left_rgb, const cv::Mat& right_rgb, const io::StereoSampleInfo& info) override;
 
  private:
   SgbmMatcher matcher_;
-  StereoDataset dataset_;
+  io::StereoDataset dataset_;
   double max_disparity_override_;
 };
 
 struct StereoEvalOptions {
-  StereoDataset dataset = StereoDataset::kMiddlebury2014;
-  // Dataset folder (layouts: eval/stereo_datasets.h). Required.
+  io::StereoDataset dataset = io::StereoDataset::kMiddlebury2014;
+  // Dataset folder (layouts: io/stereo_datasets.h). Required.
   std::string root;
-  StereoDatasetOptions dataset_options;
+  io::StereoDatasetOptions dataset_options;
   StereoMetricsOptions metrics;
   // Where tables and maps go; empty writes nothing.
   std::string out_dir;
@@ -93,7 +93,7 @@ struct StereoMethodSummary {
 };
 
 struct StereoEvalReport {
-  StereoDataset dataset = StereoDataset::kMiddlebury2014;
+  io::StereoDataset dataset = io::StereoDataset::kMiddlebury2014;
   std::string root;
   StereoMetricsOptions metrics;
   std::vector<std::string> pairs;          // evaluated pair names, in order
@@ -109,7 +109,7 @@ StereoEvalReport RunStereoEval(const StereoEvalOptions& options, const std::vect
 void SummarizeStereoReport(StereoEvalReport* report, const std::vector<StereoMethod*>& methods);
 
 // The benchmark whose authors' protocol applies to a dataset (middlebury2001 -> Middlebury).
-StereoBenchmark BenchmarkOf(StereoDataset dataset);
+StereoBenchmark BenchmarkOf(io::StereoDataset dataset);
 
 std::string StereoReportMarkdown(const StereoEvalReport& report);
 std::string StereoReportCsv(const StereoEvalReport& report);

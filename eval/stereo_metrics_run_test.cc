@@ -25,8 +25,8 @@ class OracleMethod : public StereoMethod {
  public:
   std::string name() const override { return "oracle"; }
   std::string description() const override { return "ground truth with holes filled"; }
-  cv::Mat Compute(const cv::Mat&, const cv::Mat&, const StereoSampleInfo& info) override {
-    cv::Mat d = LoadStereoSample(info).gt.clone();
+  cv::Mat Compute(const cv::Mat&, const cv::Mat&, const io::StereoSampleInfo& info) override {
+    cv::Mat d = io::LoadStereoSample(info).gt.clone();
     FillInvalidBackground(&d);
     return d;
   }
@@ -37,7 +37,7 @@ class BrokenMethod : public StereoMethod {
  public:
   std::string name() const override { return "broken"; }
   std::string description() const override { return "wrong output size"; }
-  cv::Mat Compute(const cv::Mat& left, const cv::Mat&, const StereoSampleInfo&) override {
+  cv::Mat Compute(const cv::Mat& left, const cv::Mat&, const io::StereoSampleInfo&) override {
     return cv::Mat::zeros(left.rows / 2, left.cols, CV_32FC1);
   }
 };
@@ -54,7 +54,7 @@ TEST(StereoEvalRun, MiddleburyWithSgbmOracleAndBrokenMethod) {
   IGEV_SHARED_OR_SKIP(root, "data/middlebury2014-Q");
   const std::string out = testing::CreateTestDir("stereo_eval_run");
   StereoEvalOptions options;
-  options.dataset = StereoDataset::kMiddlebury2014;
+  options.dataset = io::StereoDataset::kMiddlebury2014;
   options.root = root;
   options.out_dir = out;
   options.only_pairs = {"Teddy", "ArtL"};
@@ -105,7 +105,7 @@ TEST(StereoEvalRun, MiddleburyWithSgbmOracleAndBrokenMethod) {
   EXPECT_EQ(j["num_failed"], 2);
 
   // Maps: the oracle's error map is black exactly where there is no GT.
-  const StereoSample teddy = LoadStereoSample(ListStereoSamples(options.dataset, root)[3]);
+  const io::StereoSample teddy = io::LoadStereoSample(io::ListStereoSamples(options.dataset, root)[3]);
   const cv::Mat err = io::ReadImageRgb(JoinPath(out, "oracle/Teddy_error.png"));
   ASSERT_EQ(err.size(), teddy.gt.size());
   cv::Mat gray;

@@ -7,6 +7,8 @@
 #include <random>
 
 #include "io/base/check.h"
+#include "io/stereo_datasets.h"
+#include "tests/testing.h"
 
 namespace igev::eval {
 namespace {
@@ -182,6 +184,21 @@ TEST(StereoMetrics, AuthorsProtocolColumns) {
   EXPECT_EQ(HeadlineValue("D1-KITTI", v), v.d1_kitti);
   EXPECT_EQ(HeadlineValue("EPE", v), v.epe);
   EXPECT_THROW(HeadlineValue("bad-7", v), Error);
+}
+
+TEST(StereoMetrics, GroundTruthScoresPerfectAgainstItself) {
+  IGEV_SHARED_OR_SKIP(root, "data/middlebury2014-Q");
+  const io::StereoSample s = io::LoadStereoSample(io::ListStereoSamples(io::StereoDataset::kMiddlebury2014, root)[1]);
+  const StereoImageErrors zero = ComputeStereoImageErrors(s.gt, s.gt, s.valid, s.nonocc);
+  EXPECT_EQ(zero.all.num_pixels, cv::countNonZero(s.valid));
+  EXPECT_EQ(zero.all.sum_error, 0.0);
+  EXPECT_EQ(zero.noc.num_bad[0], 0);
+  // GT + 1.5 px everywhere: EPE 1.5, bad-1 100 %, bad-2 0 %.
+  const cv::Mat shifted = s.gt + 1.5;
+  const StereoMetricValues v = ToValues(ComputeStereoImageErrors(shifted, s.gt, s.valid, s.nonocc).noc);
+  EXPECT_NEAR(v.epe, 1.5, 1e-5);
+  EXPECT_DOUBLE_EQ(v.bad[0], 100.0);
+  EXPECT_DOUBLE_EQ(v.bad[1], 0.0);
 }
 
 }  // namespace

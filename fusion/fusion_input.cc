@@ -30,34 +30,19 @@ FusionInput BuildFusionInputFromDtu(const DtuLayoutOptions& options) {
   THROW_CHECK(options.Check());
   if (!DirExists(options.scan_dir)) THROW_DATA_ERROR(options.scan_dir) << "scan directory does not exist";
   if (!DirExists(options.depth_dir)) THROW_DATA_ERROR(options.depth_dir) << "depth directory does not exist";
-  const std::vector<io::ViewPair> pairs = io::ReadPairFile(JoinPath(options.scan_dir, "pair.txt"));
-
-  std::vector<int> ids;
-  std::set<int> seen;
-  for (const io::ViewPair& pair : pairs) {
-    if (seen.insert(pair.ref_id).second) ids.push_back(pair.ref_id);
-  }
-  for (const io::ViewPair& pair : pairs) {
-    for (const auto& [src, score] : pair.sources) {
-      if (seen.insert(src).second) ids.push_back(src);
-    }
-  }
-
+  // Images are not required here: a missing one is reported by fusion.
+  const io::MvsnetScan scan = io::ReadMvsnetScan(options.scan_dir, /*require_images=*/false);
+  const std::vector<io::ViewPair>& pairs = scan.pairs;
   FusionInput input;
-  for (int id : ids) {
+  for (const io::MvsnetScanView& scan_view : scan.views) {
     FusionView view;
-    view.id = id;
-    view.name = FormatId("%08d", id);
-    view.camera = io::ReadMvsnetCamera(io::FindMvsnetCameraPath(options.scan_dir, id));
-    // The authors open images/%08d.jpg; .png is accepted too. A missing image is reported by fusion.
-    const std::string images = JoinPath(options.scan_dir, "images");
-    view.image_path = JoinPath(images, view.name + ".jpg");
-    if (!FileExists(view.image_path) && FileExists(JoinPath(images, view.name + ".png"))) {
-      view.image_path = JoinPath(images, view.name + ".png");
-    }
-    view.depth_path = JoinPath(options.depth_dir, FormatId(options.depth_pattern, id));
+    view.id = scan_view.id;
+    view.name = scan_view.name;
+    view.camera = scan_view.camera;
+    view.image_path = scan_view.image_path;
+    view.depth_path = JoinPath(options.depth_dir, FormatId(options.depth_pattern, view.id));
     if (!options.confidence_dir.empty()) {
-      view.confidence_path = JoinPath(options.confidence_dir, FormatId(options.depth_pattern, id));
+      view.confidence_path = JoinPath(options.confidence_dir, FormatId(options.depth_pattern, view.id));
     }
     input.views.push_back(std::move(view));
   }
@@ -65,7 +50,7 @@ FusionInput BuildFusionInputFromDtu(const DtuLayoutOptions& options) {
   std::set<int> assigned;
   for (const io::ViewPair& pair : pairs) {
     if (!assigned.insert(pair.ref_id).second) {
-      LOG_WARNING << JoinPath(options.scan_dir, "pair.txt") << ": view " << pair.ref_id
+      LOG_WARNING << scan.pair_path << ": view " << pair.ref_id
                   << " is listed twice; using its first entry";
       continue;
     }

@@ -8,7 +8,8 @@
 //   ndisp     a bound on the disparity levels (ETH3D writes the image width here)
 //   isint, vmin, vmax, dyavg, dymax   (Middlebury only)
 // The one reader of this format: the stereo app (stereo/stereo_calib.h) and the benchmark readers
-// (eval/stereo_datasets.h, which also require width, height and ndisp) both go through it.
+// (io/stereo_datasets.h ReadBenchmarkCalib, which also requires width, height and ndisp) both go
+// through it.
 #pragma once
 
 #include <iosfwd>

@@ -293,6 +293,40 @@ std::string FindMvsnetCameraPath(const std::string& scan_dir, int view_id) {
                              << in_cams_1 << ")";
 }
 
+MvsnetScan ReadMvsnetScan(const std::string& scan_dir, bool require_images) {
+  if (!DirExists(scan_dir)) THROW_DATA_ERROR(scan_dir) << "scan folder does not exist";
+  MvsnetScan scan;
+  scan.pair_path = JoinPath(scan_dir, "pair.txt");
+  scan.pairs = ReadPairFile(scan.pair_path);
+  std::vector<int> ids;
+  std::set<int> seen;
+  for (const ViewPair& pair : scan.pairs) {
+    if (seen.insert(pair.ref_id).second) ids.push_back(pair.ref_id);
+  }
+  for (const ViewPair& pair : scan.pairs) {
+    for (const auto& [src, score] : pair.sources) {
+      if (seen.insert(src).second) ids.push_back(src);
+    }
+  }
+  for (int id : ids) {
+    MvsnetScanView view;
+    view.id = id;
+    view.name = ViewFileName(id, "");
+    view.camera_path = FindMvsnetCameraPath(scan_dir, id);
+    view.camera = ReadMvsnetCamera(view.camera_path);
+    if (require_images) {
+      view.image_path = FindMvsnetImagePath(scan_dir, id);
+    } else {
+      const std::string images = JoinPath(scan_dir, "images");
+      const std::string jpg = JoinPath(images, ViewFileName(id, ".jpg"));
+      const std::string png = JoinPath(images, ViewFileName(id, ".png"));
+      view.image_path = !FileExists(jpg) && FileExists(png) ? png : jpg;
+    }
+    scan.views.push_back(std::move(view));
+  }
+  return scan;
+}
+
 std::string FindMvsnetImagePath(const std::string& scan_dir, int view_id) {
   const std::string images = JoinPath(scan_dir, "images");
   for (const char* ext : {".jpg", ".png"}) {

@@ -56,4 +56,25 @@ std::string FindMvsnetCameraPath(const std::string& scan_dir, int view_id);
 // <scan>/images/%08d.jpg or .png (first that exists); throws DataError if none.
 std::string FindMvsnetImagePath(const std::string& scan_dir, int view_id);
 
+// A scan in the DTU test layout (the authors' dtu_yao_eval.py and fusion): pair.txt, and the
+// camera and image of every view it names.
+struct MvsnetScanView {
+  int id = 0;
+  std::string name;         // "%08d"
+  std::string camera_path;  // FindMvsnetCameraPath
+  MvsnetCamera camera;
+  // FindMvsnetImagePath; without require_images, <scan>/images/%08d.jpg (the authors' path) when
+  // neither image exists, for the caller to report.
+  std::string image_path;
+};
+struct MvsnetScan {
+  std::string pair_path;
+  std::vector<ViewPair> pairs;        // pair.txt in file order
+  std::vector<MvsnetScanView> views;  // every view pair.txt names: the references in file order, then
+                                      // the sources not yet listed, in file order
+};
+// Throws DataError naming the folder or file: no scan folder, a bad pair.txt or camera, and with
+// require_images a view without an image.
+MvsnetScan ReadMvsnetScan(const std::string& scan_dir, bool require_images);
+
 }  // namespace igev::io

@@ -18,7 +18,7 @@ void StereoCalibration::Check() const {
   THROW_CHECK(width >= 0 && height >= 0) << "stereo calibration: negative size";
 }
 
-StereoCalibration ReadMiddleburyCalib(std::istream& in, const std::string& source) {
+StereoCalibration ReadStereoCalibration(std::istream& in, const std::string& source) {
   const io::MiddleburyCalib file = io::ReadMiddleburyCalib(in, source);
   StereoCalibration calib;
   calib.fx = file.cam0[0];
@@ -37,9 +37,9 @@ StereoCalibration ReadMiddleburyCalib(std::istream& in, const std::string& sourc
   return calib;
 }
 
-StereoCalibration ReadMiddleburyCalib(const std::string& path) {
+StereoCalibration ReadStereoCalibration(const std::string& path) {
   std::ifstream in = OpenInputFile(path, /*binary=*/false);
-  return ReadMiddleburyCalib(in, path);
+  return ReadStereoCalibration(in, path);
 }
 
 cv::Mat DisparityToDepth(const cv::Mat& disparity, const StereoCalibration& calib) {

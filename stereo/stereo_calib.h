@@ -25,10 +25,10 @@ struct StereoCalibration {
   void Check() const;
 };
 
-// Reads a Middlebury calib.txt. Throws igev::DataError naming the file for a missing file, a
+// The stereo geometry of a Middlebury calib.txt (io/middlebury_calib.h). Throws igev::DataError naming the file for a missing file, a
 // missing or malformed cam0 / baseline, or non-positive focal length / baseline.
-StereoCalibration ReadMiddleburyCalib(const std::string& path);
-StereoCalibration ReadMiddleburyCalib(std::istream& in, const std::string& source);
+StereoCalibration ReadStereoCalibration(const std::string& path);
+StereoCalibration ReadStereoCalibration(std::istream& in, const std::string& source);
 
 // Z = baseline·fx / (d + doffs) per pixel (CV_32FC1); 0 where d is not finite or d + doffs <= 0.
 cv::Mat DisparityToDepth(const cv::Mat& disparity, const StereoCalibration& calib);

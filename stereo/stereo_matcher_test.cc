@@ -124,7 +124,7 @@ TEST(StereoCalib, ReadsMiddleburyAndConvertsDisparity) {
   std::istringstream in(
       "cam0=[1038.018 0 322.037; 0 1038.018 243.393; 0 0 1]\ncam1=[1038.018 0 375.308; 0 1038.018 243.393; 0 0 1]\n"
       "doffs=53.271\nbaseline=176.252\nwidth=718\nheight=496\nndisp=73\n");
-  const StereoCalibration c = ReadMiddleburyCalib(in, "calib.txt");
+  const StereoCalibration c = ReadStereoCalibration(in, "calib.txt");
   EXPECT_DOUBLE_EQ(c.fx, 1038.018);
   EXPECT_DOUBLE_EQ(c.cx, 322.037);
   EXPECT_DOUBLE_EQ(c.cy, 243.393);
@@ -149,17 +149,17 @@ TEST(StereoCalib, ReadsMiddleburyAndConvertsDisparity) {
   EXPECT_EQ(cloud.colors[0][2], 3);
 
   std::istringstream no_cam("baseline=1\n");
-  ExpectDataError([&] { ReadMiddleburyCalib(no_cam, "bad_calib.txt"); }, "bad_calib.txt");
+  ExpectDataError([&] { ReadStereoCalibration(no_cam, "bad_calib.txt"); }, "bad_calib.txt");
   std::istringstream bad_matrix("cam0=[1 0 2; 0 1]\nbaseline=1\n");
-  ExpectDataError([&] { ReadMiddleburyCalib(bad_matrix, "bad_calib.txt"); }, "cam0");
+  ExpectDataError([&] { ReadStereoCalibration(bad_matrix, "bad_calib.txt"); }, "cam0");
   std::istringstream zero_baseline("cam0=[1 0 2; 0 1 3; 0 0 1]\nbaseline=0\n");
-  ExpectDataError([&] { ReadMiddleburyCalib(zero_baseline, "bad_calib.txt"); }, "baseline");
-  ExpectDataError([&] { ReadMiddleburyCalib("/nonexistent/calib.txt"); }, "/nonexistent/calib.txt");
+  ExpectDataError([&] { ReadStereoCalibration(zero_baseline, "bad_calib.txt"); }, "baseline");
+  ExpectDataError([&] { ReadStereoCalibration("/nonexistent/calib.txt"); }, "/nonexistent/calib.txt");
 }
 
 TEST(StereoCalib, ReadsTheSharedMiddleburyFile) {
   IGEV_SHARED_OR_SKIP(path, "data/middlebury2014-Q/Adirondack/calib.txt");
-  const StereoCalibration c = ReadMiddleburyCalib(path);
+  const StereoCalibration c = ReadStereoCalibration(path);
   EXPECT_DOUBLE_EQ(c.fx, 1038.018);
   EXPECT_EQ(c.width, 718);
 }

@@ -153,7 +153,7 @@ std::vector<StereoPairResult> RunStereo(const StereoRunOptions& options) {
     std::string calib_source;
     if (!options.calib.empty()) {
       calib_source = options.calib == "auto" ? (fs::path(pairs[i].left).parent_path() / "calib.txt").string() : options.calib;
-      calib = ReadMiddleburyCalib(calib_source);
+      calib = ReadStereoCalibration(calib_source);
     } else if (options.focal > 0) {
       StereoCalibration c;
       c.fx = c.fy = options.focal;

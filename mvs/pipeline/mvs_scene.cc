@@ -160,37 +160,30 @@ MvsScene MultiBaselineScene(const io::MultiBaselineSet& set, double focal, doubl
 
 MvsScene LoadDtuScene(const std::string& scan_dir, const SceneOptions& options) {
   THROW_CHECK(options.Check()) << "invalid scene options";
-  if (!DirExists(scan_dir)) THROW_DATA_ERROR(scan_dir) << "scan folder does not exist";
-  const std::string pair_path = JoinPath(scan_dir, "pair.txt");
-  const std::vector<io::ViewPair> pairs = io::ReadPairFile(pair_path);
+  // Views are the ids of pair.txt; each one's cam file and image must exist.
+  const io::MvsnetScan scan = io::ReadMvsnetScan(scan_dir, /*require_images=*/true);
+  const std::string& pair_path = scan.pair_path;
+  const std::vector<io::ViewPair>& pairs = scan.pairs;
   MvsScene scene;
   int max_id = -1;
-  for (const io::ViewPair& p : pairs) {
-    max_id = std::max(max_id, p.ref_id);
-    for (const auto& s : p.sources) max_id = std::max(max_id, s.first);
-  }
-  // Views are the ids of pair.txt; each one's cam file and image must exist.
-  std::vector<bool> used(max_id + 1, false);
-  for (const io::ViewPair& p : pairs) {
-    used[p.ref_id] = true;
-    for (const auto& s : p.sources) used[s.first] = true;
-  }
+  for (const io::MvsnetScanView& v : scan.views) max_id = std::max(max_id, v.id);
   std::vector<io::MvsnetCamera> cams(max_id + 1);
   scene.views.resize(max_id + 1);
   for (int id = 0; id <= max_id; ++id) {
-    MvsView& view = scene.views[id];
-    view.index = id;
+    scene.views[id].index = id;
     char name[16];
     std::snprintf(name, sizeof(name), "%08d", id);
-    view.name = name;
-    if (!used[id]) continue;
-    cams[id] = io::ReadMvsnetCamera(io::FindMvsnetCameraPath(scan_dir, id));
-    view.image_path = io::FindMvsnetImagePath(scan_dir, id);
+    scene.views[id].name = name;
+  }
+  for (const io::MvsnetScanView& v : scan.views) {
+    MvsView& view = scene.views[v.id];
+    cams[v.id] = v.camera;
+    view.image_path = v.image_path;
     const cv::Size size = io::ReadImageSize(view.image_path);
     view.width = size.width;
     view.height = size.height;
-    view.K = cams[id].intrinsic;
-    view.world_to_cam = cams[id].extrinsic;
+    view.K = v.camera.intrinsic;
+    view.world_to_cam = v.camera.extrinsic;
   }
   for (const io::ViewPair& p : pairs) {
     if (p.sources.empty()) {

@@ -4,16 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
-#include "io/base/logging.h"
-#include "io/depth_io.h"
 #include "io/image_io.h"
 
 namespace igev::training {
-namespace fs = std::filesystem;
 
 StereoAugmentOptions::StereoAugmentOptions() {
   // FlowAugmentor: ColorJitter(brightness=0.4, contrast=0.4, saturation=[0, 1.4], hue=0.5/3.14).
@@ -50,7 +46,7 @@ void ResizeSparseDisparity(const cv::Mat& disparity, const cv::Mat& valid, doubl
   }
 }
 
-void AugmentStereo(const StereoAugmentOptions& o, Rng& rng, StereoSample* s) {
+void AugmentStereo(const StereoAugmentOptions& o, Rng& rng, StereoTrainingSample* s) {
   o.Check();
   // ---- Photometric (color_transform): asymmetric with probability 0.2 (dense), else one draw on the
   // vertically stacked pair.
@@ -136,135 +132,59 @@ void AugmentStereo(const StereoAugmentOptions& o, Rng& rng, StereoSample* s) {
   s->valid = s->valid(cv::Rect(x0, y0, cw, ch)).clone();
 }
 
-void StereoDatasetOptions::Check() const {
-  THROW_CHECK(!root.empty()) << "StereoDatasetOptions.root is empty";
+void StereoTrainingSetOptions::Check() const {
+  THROW_CHECK(!root.empty()) << "StereoTrainingSetOptions.root is empty";
   THROW_CHECK(kind == "sceneflow" || kind == "kitti" || kind == "middlebury")
       << "unknown stereo dataset '" << kind << "' (sceneflow | kitti | middlebury)";
 }
 
-namespace {
-
-std::string Replace(std::string s, const std::string& from, const std::string& to) {
-  const size_t p = s.rfind(from);
-  if (p != std::string::npos) s.replace(p, from.size(), to);
-  return s;
-}
-
-}  // namespace
-
-StereoDataset::StereoDataset(const StereoDatasetOptions& options) : options_(options) {
+StereoTrainingSet::StereoTrainingSet(const StereoTrainingSetOptions& options) : options_(options) {
   options_.Check();
   const std::string& root = options_.root;
   if (!DirExists(root)) THROW_DATA_ERROR(root) << "stereo data folder does not exist";
-  int skipped = 0;
+  // The benchmarks' readers (io/stereo_datasets.h), with the authors' training choices: a Scene Flow
+  // pass and split, frames still being written skipped, Middlebury without its occlusion masks.
+  io::StereoDatasetOptions list;
+  list.require_masks = false;
+  io::StereoDataset dataset = io::StereoDataset::kSceneFlow;
   if (options_.kind == "sceneflow") {
-    const std::string frames = "frames_" + options_.pass;
-    for (const auto& e : fs::recursive_directory_iterator(root, fs::directory_options::follow_directory_symlink)) {
-      if (!e.is_regular_file() || e.path().extension() != ".png" || e.path().parent_path().filename() != "left") continue;
-      const std::string p = e.path().string();
-      const size_t fpos = p.find("/" + frames + "/");
-      if (fpos == std::string::npos) continue;
-      if (!options_.split.empty() && p.find("/" + frames + "/" + options_.split + "/") == std::string::npos) continue;
-      std::string disp = p;
-      disp.replace(fpos + 1, frames.size(), "disparity");
-      disp = disp.substr(0, disp.size() - 4) + ".pfm";
-      const std::string right = Replace(p, "/left/", "/right/");
-      // A frame still being written (or half copied) lacks its right image or disparity: skip it.
-      if (!FileExists(right) || !FileExists(disp)) {
-        ++skipped;
-        continue;
-      }
-      left_.push_back(p);
-      right_.push_back(right);
-      disparity_.push_back(disp);
-    }
-  } else if (options_.kind == "kitti") {
-    const struct { const char* l; const char* r; const char* d; } sets[] = {{"image_2", "image_3", "disp_occ_0"},
-                                                                          {"colored_0", "colored_1", "disp_occ"}};
-    for (const auto& set : sets) {
-      for (const std::string& base : {JoinPath(root, "training"), root}) {
-        const std::string ldir = JoinPath(base, set.l);
-        if (!DirExists(ldir)) continue;
-        for (const auto& e : fs::directory_iterator(ldir)) {
-          const std::string name = e.path().filename().string();
-          if (name.size() < 7 || name.substr(name.size() - 7) != "_10.png") continue;
-          left_.push_back(e.path().string());
-          right_.push_back(JoinPath(JoinPath(base, set.r), name));
-          disparity_.push_back(JoinPath(JoinPath(base, set.d), name));
-        }
-        break;
-      }
-    }
+    list.sceneflow_pass = "frames_" + options_.pass;
+    list.sceneflow_split = options_.split;
+    list.skip_incomplete = true;
   } else {
-    for (const auto& e : fs::recursive_directory_iterator(root, fs::directory_options::follow_directory_symlink)) {
-      if (!e.is_regular_file() || e.path().filename() != "im0.png") continue;
-      const fs::path dir = e.path().parent_path();
-      if (!fs::exists(dir / "disp0GT.pfm")) continue;
-      left_.push_back(e.path().string());
-      right_.push_back((dir / "im1.png").string());
-      disparity_.push_back((dir / "disp0GT.pfm").string());
-    }
+    dataset = options_.kind == "kitti" ? io::StereoDataset::kKitti : io::StereoDataset::kMiddlebury2014;
   }
-  if (skipped > 0) {
-    LOG_WARNING << root << ": skipped " << skipped << " frames without a right image or disparity";
-  }
-  // Directory iteration order is unspecified: sort all three lists together by the left path.
-  std::vector<size_t> order(left_.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return left_[a] < left_[b]; });
-  std::vector<std::string> l, r, d;
-  for (size_t i : order) l.push_back(left_[i]), r.push_back(right_[i]), d.push_back(disparity_[i]);
-  left_ = l, right_ = r, disparity_ = d;
-  if (left_.empty()) {
-    THROW_DATA_ERROR(root) << "no " << options_.kind << " stereo pairs found"
-                           << (options_.kind == "sceneflow" ? " (expected .../frames_" + options_.pass + "/" +
-                                                                  options_.split + "/.../left/*.png)"
-                                                            : "");
-  }
+  samples_ = io::ListStereoSamples(dataset, root, list);
+  // Training samples are indexed in the order of their left image paths.
+  std::sort(samples_.begin(), samples_.end(),
+            [](const io::StereoSampleInfo& a, const io::StereoSampleInfo& b) { return a.left_path < b.left_path; });
 }
 
-StereoSample StereoDataset::Load(int64_t index) const {
+StereoTrainingSample StereoTrainingSet::Load(int64_t index) const {
   THROW_CHECK(index >= 0 && index < size()) << "stereo sample " << index << " of " << size();
-  StereoSample s;
-  s.name = left_[index];
-  s.left = io::ReadImageRgb(left_[index]);
-  s.right = io::ReadImageRgb(right_[index]);
+  const io::StereoSampleInfo& info = samples_[index];
+  StereoTrainingSample s;
+  s.name = info.left_path;
+  s.left = io::ReadImageRgb(info.left_path);
+  s.right = io::ReadImageRgb(info.right_path);
   if (s.left.size() != s.right.size()) {
-    THROW_DATA_ERROR(right_[index]) << "right image is " << s.right.cols << "x" << s.right.rows << ", the left "
-                                    << s.left.cols << "x" << s.left.rows;
+    THROW_DATA_ERROR(info.right_path) << "right image is " << s.right.cols << "x" << s.right.rows << ", the left "
+                                      << s.left.cols << "x" << s.left.rows;
   }
-  const std::string& dpath = disparity_[index];
-  if (options_.kind == "kitti") {
-    const cv::Mat raw = io::ReadImage16(dpath);
-    raw.convertTo(s.disparity, CV_32F, 1.0 / 256.0);
-    s.valid = cv::Mat(s.disparity.size(), CV_32F);
-    cv::Mat pos = s.disparity > 0;
-    pos.convertTo(s.valid, CV_32F, 1.0 / 255.0);
-  } else {
-    cv::Mat d = io::ReadPfm(dpath);
-    if (d.channels() == 3) {
-      cv::Mat ch[3];
-      cv::split(d, ch);
-      d = ch[0];
-    }
-    s.disparity = d;
-    s.valid = cv::Mat(d.size(), CV_32F);
-    d.forEach<float>([&](float& v, const int* p) {
-      s.valid.at<float>(p[0], p[1]) = std::isfinite(v) && std::fabs(v) < 512 ? 1.f : 0.f;
-    });
-    s.disparity.setTo(0, s.valid == 0);
-    if (options_.kind == "middlebury") {
-      const std::string nocc = JoinPath(fs::path(dpath).parent_path().string(), "mask0nocc.png");
-      if (FileExists(nocc)) {
-        const cv::Mat m = io::ReadImageGray(nocc);
-        if (m.size() != d.size()) THROW_DATA_ERROR(nocc) << "mask size differs from the disparity's";
-        s.valid.setTo(0, m != 255);
-      }
-    }
-  }
+  // Unknown ground truth is NaN; the authors' training sets use |d| < 512 (dense sets) and d > 0
+  // (KITTI) as valid, and Middlebury's mask0nocc where it exists.
+  const io::StereoSample gt = io::LoadStereoSample(info);
+  s.disparity = gt.gt.clone();
+  s.valid = cv::Mat(s.disparity.size(), CV_32F);
+  s.disparity.forEach<float>([&](float& v, const int* p) {
+    const bool valid = std::isfinite(v) && std::fabs(v) < 512;
+    s.valid.at<float>(p[0], p[1]) = valid ? 1.f : 0.f;
+    if (!valid) v = 0;
+  });
+  if (options_.kind == "middlebury" && !gt.nonocc.empty()) s.valid.setTo(0, gt.nonocc != 255);
   if (s.disparity.size() != s.left.size()) {
-    THROW_DATA_ERROR(dpath) << "disparity is " << s.disparity.cols << "x" << s.disparity.rows << ", the image "
-                            << s.left.cols << "x" << s.left.rows;
+    THROW_DATA_ERROR(info.gt_path) << "disparity is " << s.disparity.cols << "x" << s.disparity.rows
+                                   << ", the image " << s.left.cols << "x" << s.left.rows;
   }
   return s;
 }

@@ -1,14 +1,12 @@
 // Stereo training data (IGEV-Stereo core/stereo_datasets.py and RAFT-Stereo's augmentor), torch-free.
 //
-// Layouts (../shared/docs/igev_reference.md section 7), each read through StereoDataset:
-//   sceneflow   every <...>/frames_<pass>/<split>/.../left/<f>.png under root (FlyingThings3D,
-//               Monkaa and Driving alike, and `igev_synth --kind stereo`); right image = the path with
-//               /left/ -> /right/; disparity = frames_<pass> -> disparity, .png -> .pfm (positive
-//               left disparity; a 3-channel PFM's first channel); valid = |d| < 512.
-//   kitti       root/training/image_2/*_10.png + image_3 + disp_occ_0 (KITTI 2015) and/or
-//               root/training/colored_0/*_10.png + colored_1 + disp_occ (KITTI 2012); disparity =
-//               16-bit PNG / 256, valid = d > 0 (sparse).
-//   middlebury  root/<scene>/im0.png, im1.png, disp0GT.pfm (any depth of folders below root);
+// Layouts (../shared/docs/igev_reference.md section 7) and ground truth are read by the benchmarks'
+// readers (io/stereo_datasets.h, where each layout is documented):
+//   sceneflow   frames_<pass>/<split>/.../left/<f>.png under root (FlyingThings3D, Monkaa and Driving
+//               alike, and `igev_synth --kind stereo`); valid = |d| < 512. Frames without a right
+//               image or disparity yet are skipped.
+//   kitti       KITTI 2015 and/or 2012 training folders; valid = d > 0 (sparse).
+//   middlebury  MiddEval3 scene folders (root/<scene>/ or root/training{Q,H,F}/<scene>/);
 //               valid = finite d < 512, and mask0nocc.png == 255 where that file exists.
 #pragma once
 
@@ -17,12 +15,13 @@
 #include <string>
 #include <vector>
 
+#include "io/stereo_datasets.h"
 #include "training/augment.h"
 #include "training/random.h"
 
 namespace igev::training {
 
-struct StereoSample {
+struct StereoTrainingSample {
   cv::Mat left, right;  // CV_8UC3 RGB
   cv::Mat disparity;    // CV_32FC1, positive, pixels of `left`
   cv::Mat valid;        // CV_32FC1 0/1
@@ -50,14 +49,14 @@ struct StereoAugmentOptions {
 };
 
 // Applies the augmentation in place (sizes change to the crop).
-void AugmentStereo(const StereoAugmentOptions& options, Rng& rng, StereoSample* sample);
+void AugmentStereo(const StereoAugmentOptions& options, Rng& rng, StereoTrainingSample* sample);
 
 // Resizes sparse disparity by splatting each valid pixel to its rounded scaled position (RAFT-Stereo
 // resize_sparse_flow_map), multiplying the disparity by fx.
 void ResizeSparseDisparity(const cv::Mat& disparity, const cv::Mat& valid, double fx, double fy, cv::Mat* out_disp,
                            cv::Mat* out_valid);
 
-struct StereoDatasetOptions {
+struct StereoTrainingSetOptions {
   std::string root;
   std::string kind = "sceneflow";  // sceneflow | kitti | middlebury
   std::string pass = "finalpass";  // sceneflow: frames_finalpass (stereo_datasets.py) or cleanpass
@@ -65,18 +64,18 @@ struct StereoDatasetOptions {
   void Check() const;
 };
 
-class StereoDataset {
+class StereoTrainingSet {
  public:
   // Lists the samples; throws igev::DataError naming the root if none is found.
-  explicit StereoDataset(const StereoDatasetOptions& options);
-  int64_t size() const { return static_cast<int64_t>(left_.size()); }
+  explicit StereoTrainingSet(const StereoTrainingSetOptions& options);
+  int64_t size() const { return static_cast<int64_t>(samples_.size()); }
   bool sparse() const { return options_.kind == "kitti"; }
   // Reads sample `index` (no augmentation). Throws DataError naming the file on a bad file.
-  StereoSample Load(int64_t index) const;
+  StereoTrainingSample Load(int64_t index) const;
 
  private:
-  StereoDatasetOptions options_;
-  std::vector<std::string> left_, right_, disparity_;
+  StereoTrainingSetOptions options_;
+  std::vector<io::StereoSampleInfo> samples_;
 };
 
 }  // namespace igev::training

@@ -34,9 +34,9 @@ struct StereoBatch {
   torch::Tensor valid;        // (B,H,W)
 };
 
-StereoBatch Collate(const std::vector<StereoSample>& samples, const torch::Device& device) {
+StereoBatch Collate(const std::vector<StereoTrainingSample>& samples, const torch::Device& device) {
   std::vector<torch::Tensor> l, r, d, v;
-  for (const StereoSample& s : samples) {
+  for (const StereoTrainingSample& s : samples) {
     THROW_CHECK(s.left.size() == samples[0].left.size()) << "samples of one batch must have one size (" << s.name << ")";
     l.push_back(ImageTensor(s.left));
     r.push_back(ImageTensor(s.right));
@@ -50,12 +50,12 @@ StereoBatch Collate(const std::vector<StereoSample>& samples, const torch::Devic
 class StereoTask : public TrainTask {
  public:
   StereoTask(const TrainOptions& options, const torch::Device& device) : options_(options), device_(device) {
-    StereoDatasetOptions data;
+    StereoTrainingSetOptions data;
     data.root = options.data_dir;
     data.kind = options.stereo_dataset;
     // An evaluation (eval_only) reads only the held-out set.
     if (!options.eval_only) {
-      train_ = std::make_unique<StereoDataset>(data);
+      train_ = std::make_unique<StereoTrainingSet>(data);
       LOG_INFO << "Stereo training set " << options.data_dir << " (" << data.kind << "): " << train_->size() << " pairs";
     }
     augment_.crop_height = options.crop_height > 0 ? options.crop_height : 320;
@@ -70,10 +70,10 @@ class StereoTask : public TrainTask {
       augment_.yjitter = false;
     }
     if (!options.val_data_dir.empty()) {
-      StereoDatasetOptions val = data;
+      StereoTrainingSetOptions val = data;
       val.root = options.val_data_dir;
       val.split = "";
-      val_ = std::make_unique<StereoDataset>(val);
+      val_ = std::make_unique<StereoTrainingSet>(val);
       LOG_INFO << "Stereo validation set " << options.val_data_dir << ": " << val_->size() << " pairs";
     }
     stereo::IGEVStereoOptions net_options;
@@ -101,10 +101,10 @@ class StereoTask : public TrainTask {
   }
 
   StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) override {
-    std::vector<StereoSample> samples;
+    std::vector<StereoTrainingSample> samples;
     for (size_t slot = 0; slot < indices.size(); ++slot) {
       Rng rng = Rng::For(seed, static_cast<uint64_t>(step), slot);
-      StereoSample s = train_->Load(indices[slot]);
+      StereoTrainingSample s = train_->Load(indices[slot]);
       AugmentStereo(augment_, rng, &s);
       samples.push_back(std::move(s));
     }
@@ -159,7 +159,7 @@ class StereoTask : public TrainTask {
   TrainOptions options_;
   torch::Device device_;
   StereoAugmentOptions augment_;
-  std::unique_ptr<StereoDataset> train_, val_;
+  std::unique_ptr<StereoTrainingSet> train_, val_;
   stereo::IGEVStereo net_{nullptr};
 };
 

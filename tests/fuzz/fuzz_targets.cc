@@ -8,7 +8,7 @@
 
 #include "eval/alignment/reference_cameras.h"
 #include "eval/mat_reader.h"
-#include "eval/stereo_datasets.h"
+#include "io/stereo_datasets.h"
 #include "io/base/check.h"
 #include "io/base/logging.h"
 #include "io/checkpoint/pickle_vm.h"
@@ -349,13 +349,13 @@ void MiddleburyCalib(const uint8_t* data, size_t size) {
   const std::string bytes = AsString(data, size);
   try {
     std::istringstream in(bytes);
-    const eval::MiddleburyCalib calib = eval::ReadMiddleburyCalib(in, kSource);
+    const io::MiddleburyCalib calib = io::ReadBenchmarkCalib(in, kSource);
     FUZZ_CHECK(calib.width > 0 && calib.height > 0 && calib.baseline > 0);
     return;
   } catch (const DataError&) {
   }
   std::istringstream in(bytes);
-  (void)eval::ReadMiddleburyV2Info(in, kSource);
+  (void)io::ReadMiddleburyV2Info(in, kSource);
 }
 
 void MiddleburyPar(const uint8_t* data, size_t size) {

@@ -1,6 +1,6 @@
 // Readers and layouts on ../shared/data. The pixel counts, maxima and sums below were computed
 // outside the project with an independent PNG/PFM decoder (zlib + struct), not with this code.
-#include "eval/stereo_datasets.h"
+#include "io/stereo_datasets.h"
 
 #include <gtest/gtest.h>
 
@@ -10,12 +10,11 @@
 #include <functional>
 #include <sstream>
 
-#include "eval/stereo_metrics.h"
 #include "io/base/check.h"
 #include "io/image_io.h"
 #include "tests/testing.h"
 
-namespace igev::eval {
+namespace igev::io {
 namespace {
 namespace fs = std::filesystem;
 
@@ -49,7 +48,7 @@ const StereoSampleInfo& Find(const std::vector<StereoSampleInfo>& infos, const s
 // Mean |L(x, y) − R(x − d·factor, y)| over GT pixels whose match lands inside the right image
 // (grey levels, nearest pixel): the true scale gives the smallest photometric error.
 double WarpError(const StereoSample& sample, double factor) {
-  const cv::Mat left = io::ReadImageGray(sample.info.left_path), right = io::ReadImageGray(sample.info.right_path);
+  const cv::Mat left = ReadImageGray(sample.info.left_path), right = ReadImageGray(sample.info.right_path);
   double sum = 0;
   int64_t n = 0;
   for (int y = 0; y < left.rows; ++y) {
@@ -166,7 +165,7 @@ TEST(StereoDatasets, Eth3d) {
   ExpectScaleIsBest(p);
   const StereoSample t = LoadStereoSample(infos[1]);
   EXPECT_EQ(cv::countNonZero(t.valid), 164541);
-  const MiddleburyCalib calib = ReadMiddleburyCalib(infos[0].calib_path);
+  const MiddleburyCalib calib = ReadBenchmarkCalib(infos[0].calib_path);
   EXPECT_DOUBLE_EQ(calib.cam0[0], 542.019);
   EXPECT_DOUBLE_EQ(calib.baseline, 59.5549);
   EXPECT_EQ(calib.ndisp, 941);
@@ -204,21 +203,6 @@ TEST(StereoDatasets, SceneFlow) {
   StereoDatasetOptions finalpass;
   finalpass.sceneflow_pass = "frames_finalpass";
   EXPECT_THROW(ListStereoSamples(StereoDataset::kSceneFlow, root, finalpass), DataError);
-}
-
-TEST(StereoDatasets, GroundTruthScoresPerfectAgainstItself) {
-  IGEV_SHARED_OR_SKIP(root, "data/middlebury2014-Q");
-  const StereoSample s = LoadStereoSample(ListStereoSamples(StereoDataset::kMiddlebury2014, root)[1]);
-  const StereoImageErrors zero = ComputeStereoImageErrors(s.gt, s.gt, s.valid, s.nonocc);
-  EXPECT_EQ(zero.all.num_pixels, cv::countNonZero(s.valid));
-  EXPECT_EQ(zero.all.sum_error, 0.0);
-  EXPECT_EQ(zero.noc.num_bad[0], 0);
-  // GT + 1.5 px everywhere: EPE 1.5, bad-1 100 %, bad-2 0 %.
-  const cv::Mat shifted = s.gt + 1.5;
-  const StereoMetricValues v = ToValues(ComputeStereoImageErrors(shifted, s.gt, s.valid, s.nonocc).noc);
-  EXPECT_NEAR(v.epe, 1.5, 1e-5);
-  EXPECT_DOUBLE_EQ(v.bad[0], 100.0);
-  EXPECT_DOUBLE_EQ(v.bad[1], 0.0);
 }
 
 // --- bad input ------------------------------------------------------------------------------------
@@ -308,7 +292,7 @@ TEST(StereoDatasets, CalibAndInfoParsing) {
       "cam0=[1038.018 0 322.037; 0 1038.018 243.393; 0 0 1]\ncam1=[1038.018 0 375.308; 0 1038.018 243.393; 0 0 1]\n"
       "doffs=53.271\nbaseline=176.252\nwidth=718\nheight=496\nndisp=73\nisint=0\nvmin=8\nvmax=65\n"
       "dyavg=0.184\ndymax=0.423\n");
-  const MiddleburyCalib c = ReadMiddleburyCalib(good, "calib.txt");
+  const MiddleburyCalib c = ReadBenchmarkCalib(good, "calib.txt");
   EXPECT_DOUBLE_EQ(c.cam0[2], 322.037);
   EXPECT_DOUBLE_EQ(c.cam1[2], 375.308);
   EXPECT_DOUBLE_EQ(c.doffs, 53.271);
@@ -321,7 +305,7 @@ TEST(StereoDatasets, CalibAndInfoParsing) {
                           "cam0=[1 0 0; 0 1 0; 0 0 1]\nbaseline=1\nwidth=x\nheight=2\nndisp=4\n",  // bad int
                           "this is not a calib file\n"}) {
     std::istringstream in(bad);
-    EXPECT_THROW(ReadMiddleburyCalib(in, "calib.txt"), DataError) << bad;
+    EXPECT_THROW(ReadBenchmarkCalib(in, "calib.txt"), DataError) << bad;
   }
   std::istringstream info("16\n15\n");
   const MiddleburyV2Info v2 = ReadMiddleburyV2Info(info, "info.txt");
@@ -331,10 +315,10 @@ TEST(StereoDatasets, CalibAndInfoParsing) {
     std::istringstream in(bad);
     EXPECT_THROW(ReadMiddleburyV2Info(in, "info.txt"), DataError) << bad;
   }
-  EXPECT_THROW(ReadMiddleburyCalib("/nonexistent/calib.txt"), DataError);
+  EXPECT_THROW(ReadBenchmarkCalib("/nonexistent/calib.txt"), DataError);
   EXPECT_EQ(ParseStereoDataset("eth3d"), StereoDataset::kEth3d);
   EXPECT_THROW(ParseStereoDataset("kitti2016"), Error);
 }
 
 }  // namespace
-}  // namespace igev::eval
+}  // namespace igev::io

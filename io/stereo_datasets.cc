@@ -1,4 +1,4 @@
-#include "eval/stereo_datasets.h"
+#include "io/stereo_datasets.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,12 +9,13 @@
 #include <sstream>
 
 #include "io/base/check.h"
+#include "io/base/logging.h"
 #include "io/base/string_util.h"
 #include "io/base/file_util.h"
 #include "io/depth_io.h"
 #include "io/image_io.h"
 
-namespace igev::eval {
+namespace igev::io {
 namespace fs = std::filesystem;
 namespace {
 
@@ -140,7 +141,7 @@ std::vector<StereoSampleInfo> ListMiddlebury2014(const std::string& root, const 
     const std::string calib = Join(dir, "calib.txt");
     if (FileExists(calib)) {
       info.calib_path = calib;
-      info.max_disparity = MaxDispFromNdisp(ReadMiddleburyCalib(calib).ndisp);
+      info.max_disparity = MaxDispFromNdisp(ReadBenchmarkCalib(calib).ndisp);
     }
     samples.push_back(info);
   }
@@ -151,7 +152,7 @@ std::vector<StereoSampleInfo> ListMiddlebury2014(const std::string& root, const 
 
 double Middlebury2005Scale(const std::string& left_path, const StereoDatasetOptions& options) {
   if (options.middlebury2005_scale > 0) return options.middlebury2005_scale;
-  const int width = io::ReadImageSize(left_path).width;
+  const int width = ReadImageSize(left_path).width;
   if (width >= 1000) return 1;
   if (width >= 550) return 2;
   return 3;
@@ -233,7 +234,7 @@ std::vector<StereoSampleInfo> ListEth3d(const std::string& root) {
     info.calib_path = OptionalFile(Join(image_dir, "calib.txt"));
     RequireFile(info.right_path, "ETH3D right image");
     if (!info.calib_path.empty()) {
-      const MiddleburyCalib calib = ReadMiddleburyCalib(info.calib_path);
+      const MiddleburyCalib calib = ReadBenchmarkCalib(info.calib_path);
       // ETH3D writes the image width as ndisp, which bounds nothing useful.
       if (calib.ndisp > 0 && calib.ndisp < calib.width / 2) info.max_disparity = MaxDispFromNdisp(calib.ndisp);
     }
@@ -244,37 +245,70 @@ std::vector<StereoSampleInfo> ListEth3d(const std::string& root) {
 
 // --- Scene Flow ---------------------------------------------------------------------------------
 
-std::vector<StereoSampleInfo> ListSceneFlow(const std::string& root, const StereoDatasetOptions& options) {
-  std::string pass = options.sceneflow_pass;
-  if (pass.empty()) pass = DirExists(Join(root, "frames_finalpass")) ? "frames_finalpass" : "frames_cleanpass";
-  const std::string pass_dir = Join(root, pass);
-  if (!DirExists(pass_dir)) THROW_DATA_ERROR(pass_dir) << "Scene Flow image pass folder does not exist";
-  std::vector<std::string> lefts;
+// The pass folders of a Scene Flow root: root/<pass>, or else every <pass> folder below root (the
+// authors' FlyingThings3D/, Monkaa/ and Driving/ side by side under one root).
+std::vector<std::string> SceneFlowPassDirs(const std::string& root, const std::string& pass) {
+  if (DirExists(Join(root, pass))) return {Join(root, pass)};
+  std::vector<std::string> dirs;
   std::error_code ec;
-  for (fs::recursive_directory_iterator it(pass_dir, ec), end; !ec && it != end; it.increment(ec)) {
-    const fs::path& p = it->path();
-    if (p.extension() == ".png" && p.parent_path().filename() == "left") {
-      lefts.push_back(p.lexically_relative(pass_dir).generic_string());
+  for (fs::recursive_directory_iterator it(root, fs::directory_options::follow_directory_symlink, ec), end;
+       !ec && it != end; it.increment(ec)) {
+    if (it->is_directory() && it->path().filename() == pass) {
+      dirs.push_back(it->path().string());
+      it.disable_recursion_pending();
     }
   }
-  std::sort(lefts.begin(), lefts.end());
+  std::sort(dirs.begin(), dirs.end());
+  return dirs;
+}
+
+std::vector<StereoSampleInfo> ListSceneFlow(const std::string& root, const StereoDatasetOptions& options) {
+  std::string pass = options.sceneflow_pass;
+  if (pass.empty()) pass = SceneFlowPassDirs(root, "frames_finalpass").empty() ? "frames_cleanpass" : "frames_finalpass";
+  const std::vector<std::string> pass_dirs = SceneFlowPassDirs(root, pass);
+  if (pass_dirs.empty()) THROW_DATA_ERROR(Join(root, pass)) << "Scene Flow image pass folder does not exist";
   std::vector<StereoSampleInfo> samples;
-  for (const std::string& rel : lefts) {
-    const fs::path rel_path(rel);
-    StereoSampleInfo info;
-    // TRAIN/A/0000/left/0006.png -> TRAIN_A_0000_0006
-    std::string name;
-    for (const fs::path& part : rel_path.parent_path().parent_path()) name += part.string() + "_";
-    info.name = name + rel_path.stem().string();
-    info.left_path = Join(pass_dir, rel);
-    info.right_path =
-        Join(pass_dir, (rel_path.parent_path().parent_path() / "right" / rel_path.filename()).generic_string());
-    info.gt_path = Join(Join(root, "disparity"), fs::path(rel).replace_extension(".pfm").generic_string());
-    info.gt_format = StereoGtFormat::kSceneFlowPfm;
-    RequireFile(info.right_path, "Scene Flow right image");
-    RequireFile(info.gt_path, "Scene Flow disparity");
-    samples.push_back(info);
+  int skipped = 0;
+  for (const std::string& pass_dir : pass_dirs) {
+    // Names start with the subset's folder below root ("Monkaa_") when the pass is not root/<pass>.
+    const std::string subset = fs::path(pass_dir).parent_path().lexically_relative(root).generic_string();
+    std::string prefix;
+    if (subset != "." && !subset.empty()) {
+      for (const fs::path& part : fs::path(subset)) prefix += part.string() + "_";
+    }
+    const std::string disparity_dir = Join(fs::path(pass_dir).parent_path().string(), "disparity");
+    std::vector<std::string> lefts;
+    std::error_code ec;
+    for (fs::recursive_directory_iterator it(pass_dir, ec), end; !ec && it != end; it.increment(ec)) {
+      const fs::path& p = it->path();
+      if (p.extension() == ".png" && p.parent_path().filename() == "left") {
+        const std::string rel = p.lexically_relative(pass_dir).generic_string();
+        if (options.sceneflow_split.empty() || rel.rfind(options.sceneflow_split + "/", 0) == 0) lefts.push_back(rel);
+      }
+    }
+    std::sort(lefts.begin(), lefts.end());
+    for (const std::string& rel : lefts) {
+      const fs::path rel_path(rel);
+      StereoSampleInfo info;
+      // TRAIN/A/0000/left/0006.png -> TRAIN_A_0000_0006
+      std::string name = prefix;
+      for (const fs::path& part : rel_path.parent_path().parent_path()) name += part.string() + "_";
+      info.name = name + rel_path.stem().string();
+      info.left_path = Join(pass_dir, rel);
+      info.right_path =
+          Join(pass_dir, (rel_path.parent_path().parent_path() / "right" / rel_path.filename()).generic_string());
+      info.gt_path = Join(disparity_dir, fs::path(rel).replace_extension(".pfm").generic_string());
+      info.gt_format = StereoGtFormat::kSceneFlowPfm;
+      if (options.skip_incomplete && (!FileExists(info.right_path) || !FileExists(info.gt_path))) {
+        ++skipped;
+        continue;
+      }
+      RequireFile(info.right_path, "Scene Flow right image");
+      RequireFile(info.gt_path, "Scene Flow disparity");
+      samples.push_back(info);
+    }
   }
+  if (skipped > 0) LOG_WARNING << root << ": skipped " << skipped << " frames without a right image or disparity";
   return samples;
 }
 
@@ -313,6 +347,8 @@ void StereoDatasetOptions::Check() const {
       << "sceneflow_pass must be frames_finalpass or frames_cleanpass, got '" << sceneflow_pass << "'";
   THROW_CHECK(middlebury_split == "Q" || middlebury_split == "H" || middlebury_split == "F")
       << "middlebury_split must be Q, H or F, got '" << middlebury_split << "'";
+  THROW_CHECK(sceneflow_split.find('/') == std::string::npos)
+      << "sceneflow_split must be one folder name (TRAIN, TEST) or empty, got '" << sceneflow_split << "'";
   THROW_CHECK(std::isfinite(middlebury2005_scale) && middlebury2005_scale >= 0)
       << "middlebury2005_scale must be >= 0, got " << middlebury2005_scale;
 }
@@ -331,7 +367,7 @@ std::vector<StereoSampleInfo> ListStereoSamples(StereoDataset dataset, const std
   }
   if (samples.empty()) {
     THROW_DATA_ERROR(root) << "no " << StereoDatasetName(dataset)
-                           << " pair with ground truth found (see eval/stereo_datasets.h for the layouts)";
+                           << " pair with ground truth found (see io/stereo_datasets.h for the layouts)";
   }
   std::sort(samples.begin(), samples.end(),
             [](const StereoSampleInfo& a, const StereoSampleInfo& b) { return a.name < b.name; });
@@ -345,7 +381,7 @@ std::vector<StereoSampleInfo> ListStereoSamples(StereoDataset dataset, const std
 }
 
 cv::Mat ReadKittiDisparity(const std::string& path) {
-  const cv::Mat raw = io::ReadImage16(path);
+  const cv::Mat raw = ReadImage16(path);
   cv::Mat disp(raw.size(), CV_32FC1);
   for (int r = 0; r < raw.rows; ++r) {
     const uint16_t* in = raw.ptr<uint16_t>(r);
@@ -357,7 +393,7 @@ cv::Mat ReadKittiDisparity(const std::string& path) {
 
 cv::Mat ReadMiddleburyPngDisparity(const std::string& path, double scale) {
   if (!(scale > 0) || !std::isfinite(scale)) THROW_DATA_ERROR(path) << "bad disparity scale " << scale;
-  const cv::Mat raw = io::ReadImageGray(path);
+  const cv::Mat raw = ReadImageGray(path);
   cv::Mat disp(raw.size(), CV_32FC1);
   for (int r = 0; r < raw.rows; ++r) {
     const uint8_t* in = raw.ptr<uint8_t>(r);
@@ -370,7 +406,7 @@ cv::Mat ReadMiddleburyPngDisparity(const std::string& path, double scale) {
 }
 
 cv::Mat ReadPfmDisparity(const std::string& path, float invalid_at) {
-  cv::Mat map = io::ReadPfm(path);
+  cv::Mat map = ReadPfm(path);
   if (map.channels() == 3) {
     cv::Mat first;
     cv::extractChannel(map, first, 0);
@@ -386,7 +422,7 @@ cv::Mat ReadPfmDisparity(const std::string& path, float invalid_at) {
 }
 
 cv::Mat ReadMaskPng(const std::string& path, cv::Size size) {
-  cv::Mat mask = io::ReadImageGray(path);
+  cv::Mat mask = ReadImageGray(path);
   if (!size.empty()) CheckSize(mask, size, path, "the ground truth");
   return mask;
 }
@@ -404,9 +440,9 @@ StereoSample LoadStereoSample(const StereoSampleInfo& info) {
     }
     case StereoGtFormat::kPng8: sample.gt = ReadMiddleburyPngDisparity(info.gt_path, info.gt_scale); break;
   }
-  const cv::Size left_size = io::ReadImageSize(info.left_path);
+  const cv::Size left_size = ReadImageSize(info.left_path);
   CheckSize(sample.gt, left_size, info.gt_path, "the left image " + info.left_path);
-  const cv::Size right_size = io::ReadImageSize(info.right_path);
+  const cv::Size right_size = ReadImageSize(info.right_path);
   if (right_size != left_size) {
     THROW_DATA_ERROR(info.right_path) << "size " << right_size.width << "x" << right_size.height
                                       << " differs from the left image " << info.left_path << " (" << left_size.width
@@ -445,13 +481,13 @@ StereoSample LoadStereoSample(const StereoSampleInfo& info) {
   return sample;
 }
 
-MiddleburyCalib ReadMiddleburyCalib(const std::string& path) {
+MiddleburyCalib ReadBenchmarkCalib(const std::string& path) {
   std::ifstream in = OpenInputFile(path, /*binary=*/false);
-  return ReadMiddleburyCalib(in, path);
+  return ReadBenchmarkCalib(in, path);
 }
 
-MiddleburyCalib ReadMiddleburyCalib(std::istream& in, const std::string& source) {
-  const MiddleburyCalib calib = io::ReadMiddleburyCalib(in, source);
+MiddleburyCalib ReadBenchmarkCalib(std::istream& in, const std::string& source) {
+  const MiddleburyCalib calib = ReadMiddleburyCalib(in, source);
   for (auto [key, value] : {std::pair<const char*, int>{"width", calib.width}, {"height", calib.height},
                             {"ndisp", calib.ndisp}}) {
     if (value <= 0) THROW_DATA_ERROR(source) << "calib.txt has no '" << key << "' entry";
@@ -478,4 +514,4 @@ MiddleburyV2Info ReadMiddleburyV2Info(std::istream& in, const std::string& sourc
   return info;
 }
 
-}  // namespace igev::eval
+}  // namespace igev::io

@@ -1,4 +1,5 @@
-// Readers for the stereo benchmarks' ground truth and folder layouts (no LibTorch). Every reader
+// Readers for the stereo benchmarks' ground truth and folder layouts (no LibTorch), used by the
+// evaluation (eval/stereo_metrics_run.h) and by stereo training (stereo/training/stereo_dataset.h). Every reader
 // returns disparity as CV_32FC1 in pixels of the stored resolution, NaN where the GT is unknown, plus
 // an 8-bit mask (255 = usable); they throw igev::DataError naming the file for a missing, unreadable
 // or inconsistent input. Images and PFM decoding go through igev_io.
@@ -7,6 +8,8 @@
 //   Scene Flow   <root>/frames_{finalpass,cleanpass}/<...>/left/<n>.png, right: 'left' -> 'right';
 //                GT <root>/disparity/<...>/left/<n>.pfm: PFM float32, positive; channel 0 of a
 //                3-channel PFM. Usable where |d| < 512 (readDispSceneFlow's valid). No occlusion mask.
+//                Without <root>/frames_<pass>, every frames_<pass> folder below root is read (the
+//                authors' FlyingThings3D/, Monkaa/, Driving/ under one root).
 //   KITTI 2015   <training>/image_2/<f>_10.png (left), image_3/ (right), disp_occ_0/ (GT, all
 //                pixels), disp_noc_0/ (GT, non-occluded; optional). KITTI 2012: colored_0/,
 //                colored_1/, disp_occ/, disp_noc/. GT: 16-bit PNG, d = value / 256, 0 = no GT.
@@ -16,7 +19,7 @@
 //   Middlebury 2014 (MiddEval3) <root>/<scene>/ or <root>/training{Q,H,F}/<scene>/: im0.png (left),
 //                im1.png (right), disp0GT.pfm (PFM, inf = unknown), mask0nocc.png (255
 //                non-occluded, 128 occluded, 0 no GT; required by default, as the authors assert),
-//                calib.txt (ReadMiddleburyCalib; ndisp bounds the disparity).
+//                calib.txt (ReadBenchmarkCalib; ndisp bounds the disparity).
 //   Middlebury 2001/2003 ("v2", Scharstein & Szeliski) <root>/<scene>/imL.png, imR.png,
 //                groundtruth.png (8-bit, d = value / scale, 0 = unknown), info.txt (line 1 scale,
 //                line 2 ndisp, the search range: venus's GT reaches 19.125 px with ndisp 19, so
@@ -40,7 +43,7 @@
 #include <opencv2/core.hpp>
 #include "io/middlebury_calib.h"
 
-namespace igev::eval {
+namespace igev::io {
 
 enum class StereoDataset { kKitti, kMiddlebury2014, kMiddlebury2001, kEth3d, kSceneFlow };
 
@@ -87,6 +90,11 @@ struct StereoDatasetOptions {
   // Scene Flow image pass: "frames_finalpass" (the authors' choice) or "frames_cleanpass"; empty
   // takes finalpass when present, else cleanpass.
   std::string sceneflow_pass;
+  // Scene Flow split folder below the pass (TRAIN or TEST); empty takes every frame.
+  std::string sceneflow_split;
+  // Scene Flow frames without a right image or disparity (still being written) are skipped with a
+  // warning instead of failing the listing.
+  bool skip_incomplete = false;
   // MiddEval3 split folder (trainingQ/H/F) tried when the root has no scene folders itself.
   std::string middlebury_split = "Q";
   // Middlebury 2005/2006 GT divisor; 0 derives it from the image width (stored values are
@@ -119,12 +127,11 @@ cv::Mat ReadPfmDisparity(const std::string& path, float invalid_at);
 // 8-bit mask PNG (palette expanded), checked to be `size` when size is not empty.
 cv::Mat ReadMaskPng(const std::string& path, cv::Size size = {});
 
-// Middlebury 2014 / ETH3D calib.txt (the format is documented at its reader, io/middlebury_calib.h).
-// The benchmark layouts need the image size and the disparity bound, so here width, height and
-// ndisp are required as well: DataError naming the file when one is missing.
-using io::MiddleburyCalib;
-MiddleburyCalib ReadMiddleburyCalib(const std::string& path);
-MiddleburyCalib ReadMiddleburyCalib(std::istream& in, const std::string& source);
+// A benchmark's Middlebury 2014 / ETH3D calib.txt: ReadMiddleburyCalib (io/middlebury_calib.h, where
+// the format is documented), which also requires width, height and ndisp here, because the layouts
+// need the image size and the disparity bound: DataError naming the file when one is missing.
+MiddleburyCalib ReadBenchmarkCalib(const std::string& path);
+MiddleburyCalib ReadBenchmarkCalib(std::istream& in, const std::string& source);
 
 // Middlebury v2 info.txt: line 1 the GT scale (disparity = value / scale), line 2 ndisp.
 struct MiddleburyV2Info {
@@ -134,4 +141,4 @@ struct MiddleburyV2Info {
 MiddleburyV2Info ReadMiddleburyV2Info(const std::string& path);
 MiddleburyV2Info ReadMiddleburyV2Info(std::istream& in, const std::string& source);
 
-}  // namespace igev::eval
+}  // namespace igev::io
