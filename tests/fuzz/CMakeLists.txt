@@ -30,12 +30,12 @@ if(NOT CMAKE_CXX_FLAGS MATCHES "fuzzer-no-link")
                   "coverage-instrumented; use scripts/fuzz.sh")
 endif()
 
-# Only the reader sources of igev_eval / igev_align, so the fuzz build does not compile the evaluation,
-# Ceres alignment and Open3D ICP code (CI builds this from scratch on 2 cores).
+# Only the reader sources of igev_eval / igev_align (the stereo layouts are in igev_io), so the fuzz
+# build does not compile the evaluation, Ceres alignment and Open3D ICP code (CI builds this from
+# scratch on 2 cores).
 add_library(igev_fuzz_readers STATIC
   fuzz_targets.h fuzz_targets.cc
   ${PROJECT_SOURCE_DIR}/eval/mat_reader.cc
-  ${PROJECT_SOURCE_DIR}/eval/stereo_datasets.cc
   ${PROJECT_SOURCE_DIR}/eval/alignment/reference_cameras.cc)
 target_include_directories(igev_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${MATIO_INCLUDE_DIR})
 target_link_libraries(igev_fuzz_readers PUBLIC igev_io igev_checkpoint igev_base ${MATIO_LIBRARY})
