@@ -13,13 +13,11 @@ namespace nn = torch::nn;
 namespace F = torch::nn::functional;
 
 void IGEVMVSOptions::Check() const {
-  THROW_CHECK_GE(iterations, 1) << "IGEVMVSOptions.iterations";
+  CheckInference("IGEVMVSOptions");
   THROW_CHECK(num_samples >= 8 && num_samples % 8 == 0) << "IGEVMVSOptions.num_samples must be a positive multiple of 8, got "
                                                          << num_samples;
   THROW_CHECK_GE(depth_chunk, 0) << "IGEVMVSOptions.depth_chunk";
   THROW_CHECK_GE(confidence_radius, 0) << "IGEVMVSOptions.confidence_radius";
-  THROW_CHECK_GE(adaptive_threshold, 0.0) << "IGEVMVSOptions.adaptive_threshold";
-  THROW_CHECK_GE(adaptive_min_iterations, 1) << "IGEVMVSOptions.adaptive_min_iterations";
 }
 
 using core::Bf16Autocast;

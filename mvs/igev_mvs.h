@@ -38,6 +38,7 @@
 
 #include "stereo/core/extractor.h"
 #include "stereo/core/forward_util.h"
+#include "stereo/core/inference_options.h"
 #include "stereo/core/submodule.h"
 #include "stereo/core/update.h"
 #include "mvs/mvs_modules.h"
@@ -51,9 +52,15 @@ enum class CostVolumeMode {
   kFused,      // a CPU kernel that never materialises the warped C×D×h×w volume; inference only.
 };
 
-struct IGEVMVSOptions {
-  // GRU iterations. IGEV-MVS evaluate_mvs.py --iteration 32; train_mvs.py uses 22.
-  int iterations = 32;
+// The inference settings shared with IGEV-Stereo (iterations, the CPU fast paths, bf16, adaptive
+// iterations) come from core::InferenceOptions. Here: iterations as evaluate_mvs.py --iteration 32
+// (train_mvs.py 22); bf16 runs the hidden-state convolutions and the GRU update block (~80% of the
+// time) under autocast, while the features (measured slower in bf16), the correlation volume, the
+// 3-D hourglass (whose oneDNN bf16 convolutions are not faster here), softmax/soft-argmin, the
+// lookups, the index accumulation and the upsampling stay float32; channels_last leaves the 3-D
+// volumes NCDHW (faster for LibTorch 1.13's 3-D convolutions); adaptive_threshold is in depth
+// samples (index units 0..D−1) of the 1/4-resolution estimate.
+struct IGEVMVSOptions : core::InferenceOptions {
   // Depth hypotheses D (IGEVMVS.num_sample = 64, hard-coded in the Python code). Must be a multiple
   // of 8 (the 3-D hourglass halves D three times); the checkpoints assume 64.
   int num_samples = 64;
@@ -65,30 +72,8 @@ struct IGEVMVSOptions {
   // kReference only: warp this many depth planes per grid_sample call (0 = all D at once). Without
   // autograd only one chunk of the warped volume is alive at a time (C·chunk·h·w floats).
   int depth_chunk = 0;
-  // Keep every iteration's upsampled prediction even in test mode (costs one upsampling each).
-  bool keep_all_iterations = false;
-  // Run the 2-D convolutions in channels-last memory format (oneDNN's fast path on CPU; 3-D
-  // volumes stay NCDHW, which is faster for LibTorch 1.13's 3-D convolutions).
-  bool channels_last = true;
-  // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
-  bool fused_gru = true;
-  // With fused_gru: the update block's 3×3 convolutions on oneDNN's Winograd kernel where it
-  // applies (float32 CPU; core::WinogradConv3x3). Rounding differs by about 2e-6 relative.
-  bool winograd = true;
   // Half-width, in depth bins, of the window whose probability mass is the confidence.
   int confidence_radius = 2;
-  // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the hidden-state convolutions
-  // and the GRU update block (~80% of the time). The features (measured slower in bf16), the
-  // correlation volume, the 3-D hourglass (whose oneDNN bf16 convolutions are not
-  // faster here), softmax/soft-argmin, the lookups, the index accumulation and the upsampling stay
-  // float32, so every output is float32. Off: the float32 path, unchanged.
-  bool bf16 = false;
-  // Opt-in adaptive iterations: > 0 stops the GRU loop (for the whole map) after the first
-  // iteration, at or after adaptive_min_iterations, whose mean |update| of the 1/4-resolution
-  // estimate is below this many depth samples (index units 0..D−1). 0 = always `iterations`.
-  double adaptive_threshold = 0;
-  // Iterations always run before the adaptive test may stop the loop (clamped to `iterations`).
-  int adaptive_min_iterations = 4;
 
   // Throws igev::Error naming the bad field.
   void Check() const;

@@ -17,7 +17,7 @@ using core::CatChannels;
 using core::F32;
 
 void IGEVStereoOptions::Check() const {
-  THROW_CHECK_GE(iterations, 1) << "IGEVStereoOptions.iterations";
+  CheckInference("IGEVStereoOptions");
   THROW_CHECK(max_disp >= 32 && max_disp % 32 == 0)
       << "IGEVStereoOptions.max_disp must be a positive multiple of 32 (the hourglass halves max_disp/4 three times), got "
       << max_disp;
@@ -26,8 +26,6 @@ void IGEVStereoOptions::Check() const {
   THROW_CHECK_GE(corr_radius, 0) << "IGEVStereoOptions.corr_radius";
   THROW_CHECK(n_gru_layers >= 1 && n_gru_layers <= 3) << "IGEVStereoOptions.n_gru_layers must be 1..3, got " << n_gru_layers;
   THROW_CHECK(!mixed_precision) << "IGEVStereoOptions.mixed_precision: only float32 inference is implemented";
-  THROW_CHECK_GE(adaptive_threshold, 0.0) << "IGEVStereoOptions.adaptive_threshold";
-  THROW_CHECK_GE(adaptive_min_iterations, 1) << "IGEVStereoOptions.adaptive_min_iterations";
 }
 
 IGEVStereoImpl::IGEVStereoImpl(const IGEVStereoOptions& options) : options_(options) {

@@ -27,6 +27,7 @@
 
 #include "stereo/core/extractor.h"
 #include "stereo/core/forward_util.h"
+#include "stereo/core/inference_options.h"
 #include "stereo/core/submodule.h"
 #include "stereo/core/update.h"
 #include "stereo/stereo_modules.h"
@@ -40,10 +41,16 @@ enum class VolumeMode {
   kFused,      // CPU kernels without per-disparity / per-tap temporaries; inference only.
 };
 
-struct IGEVStereoOptions {
-  // GRU iterations. demo_imgs.py / evaluate_stereo.py --valid_iters 32; train_stereo.py
-  // --train_iters 22; save_disp.py (KITTI submission) 16.
-  int iterations = 32;
+// The inference settings shared with IGEV-MVS (iterations, the CPU fast paths, bf16, adaptive
+// iterations) come from core::InferenceOptions. Here: iterations as demo_imgs.py /
+// evaluate_stereo.py --valid_iters 32 (train_stereo.py --train_iters 22; save_disp.py 16); bf16 runs
+// the context network and its zqr convolutions and the GRU update block under autocast, while the
+// features (measured slower in bf16), the gwc and geometry volumes, the 3-D hourglass and classifier
+// (oneDNN's bf16 3-D convolutions are not faster here), softmax/soft-argmin, the lookups, the
+// disparity accumulation and the upsampling stay float32. Unlike mixed_precision (the authors' fp16
+// autocast, not implemented), this is CPU bf16. adaptive_threshold is in full-resolution pixels
+// (4 × the 1/4-resolution update).
+struct IGEVStereoOptions : core::InferenceOptions {
   // --max_disp 192: the gwc volume has max_disp/4 disparities at 1/4 resolution. Must be a
   // multiple of 32 (the 3-D hourglass halves D three times); the checkpoints assume 192.
   int max_disp = 192;
@@ -59,32 +66,9 @@ struct IGEVStereoOptions {
   bool mixed_precision = false;
   // Volume implementations (see VolumeMode).
   VolumeMode volume_mode = VolumeMode::kAuto;
-  // Keep every iteration's upsampled prediction in test mode too (one upsampling each).
-  bool keep_all_iterations = false;
-  // 2-D convolutions in channels-last memory format (oneDNN's fast CPU path).
-  bool channels_last = true;
   // The 3-D volumes in channels-last-3d format too. LibTorch 1.13's oneDNN convolution has no
   // channels-last-3d path (it reorders to NCDHW), so the default keeps them contiguous.
   bool channels_last_3d = false;
-  // Fused ConvGRU gates when autograd is off (core::ConvGRU::ForwardFused).
-  bool fused_gru = true;
-  // With fused_gru: the update block's 3×3 convolutions on oneDNN's Winograd kernel where it
-  // applies (float32 CPU; core::WinogradConv3x3). Rounding differs by about 2e-6 relative.
-  bool winograd = true;
-  // Opt-in bfloat16 inference on CPU (LibTorch CPU autocast) for the context network and its zqr
-  // convolutions and the GRU update block. The features (measured slower in bf16), the gwc and
-  // geometry volumes, the 3-D hourglass and classifier
-  // (oneDNN's bf16 3-D convolutions are not faster here), softmax/soft-argmin, the lookups, the
-  // disparity accumulation and the upsampling stay float32, so every output is float32. Unlike
-  // mixed_precision (the authors' fp16 autocast, not implemented), this is CPU bf16. Off: the
-  // float32 path, unchanged.
-  bool bf16 = false;
-  // Opt-in adaptive iterations: > 0 stops the GRU loop (for the whole map) after the first
-  // iteration, at or after adaptive_min_iterations, whose mean |update| of the disparity is below
-  // this many full-resolution pixels (4 × the 1/4-resolution update). 0 = always `iterations`.
-  double adaptive_threshold = 0;
-  // Iterations always run before the adaptive test may stop the loop (clamped to `iterations`).
-  int adaptive_min_iterations = 4;
 
   // Throws igev::Error naming the bad field.
   void Check() const;

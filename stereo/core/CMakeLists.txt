@@ -19,6 +19,7 @@ igev_add_library(NAME igev_core
     update.h update.cc
     extractor.h extractor.cc
     forward_util.h forward_util.cc
+    inference_options.h inference_options.cc
     runtime.h runtime.cc
     cpu_allocator.h cpu_allocator.cc
     module_util.h module_util.cc
