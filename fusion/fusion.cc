@@ -198,6 +198,8 @@ class Fuser {
 
  private:
   void Prepare();
+  void CheckViews();
+  void ChooseReferences(const std::unordered_map<int, int>& index_of);
   ViewPassResult ProcessView(int index, PassKind kind, const DynamicThresholds* thresholds,
                              const DynamicGrid* grid);
   void EmitView(int index, const ViewPassResult& pass, io::PointCloud* cloud, const std::string& mask_dir);
@@ -239,8 +241,23 @@ void Fuser::Prepare() {
     stats_[i].id = view.id;
     stats_[i].name = view.name;
   }
-  // Several ranks check a share each (round robin: the loads are what costs) and then share what
-  // they found, so that every rank prepares the same views, references and sources.
+  CheckViews();
+  ChooseReferences(index_of);
+  if (references_.empty()) THROW_DATA_ERROR("fusion input") << "no view can be fused (see the warnings above)";
+  if (group_ != nullptr) {
+    std::vector<double> costs;
+    for (int index : references_) {
+      costs.push_back(static_cast<double>(stats_[index].width) * stats_[index].height * stats_[index].num_sources);
+    }
+    owner_ = cluster::AssignByCost(costs, group_->size());
+  }
+}
+
+// Reads every view's depth map size and builds its camera, or records why the view is skipped.
+// Several ranks check a share each (round robin: the loads are what costs) and then share what
+// they found, so that every rank prepares the same views, references and sources.
+void Fuser::CheckViews() {
+  const int n = static_cast<int>(input_.views.size());
   const int rank = group_ != nullptr ? group_->rank() : 0;
   const int ranks = group_ != nullptr ? group_->size() : 1;
   constexpr int kFields = 5;  // usable, depth width, depth height, camera width, camera height
@@ -307,7 +324,11 @@ void Fuser::Prepare() {
       views_[i].usable = true;
     }
   }
+}
 
+// The usable sources of each usable view (at most max_source_views); views with none are not references.
+void Fuser::ChooseReferences(const std::unordered_map<int, int>& index_of) {
+  const int n = static_cast<int>(input_.views.size());
   int capped = 0;
   for (int i = 0; i < n; ++i) {
     if (!views_[i].usable) continue;
@@ -351,14 +372,6 @@ void Fuser::Prepare() {
     LOG_WARNING << capped << " view(s) list more than " << options_.max_source_views
                 << " sources; only the first " << options_.max_source_views
                 << " are used (the dynamic filter is defined for at most " << kDynamicMaxSources << ")";
-  }
-  if (references_.empty()) THROW_DATA_ERROR("fusion input") << "no view can be fused (see the warnings above)";
-  if (group_ != nullptr) {
-    std::vector<double> costs;
-    for (int index : references_) {
-      costs.push_back(static_cast<double>(stats_[index].width) * stats_[index].height * stats_[index].num_sources);
-    }
-    owner_ = cluster::AssignByCost(costs, group_->size());
   }
 }
 

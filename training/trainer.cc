@@ -255,20 +255,11 @@ void AverageCheckpoints(const std::vector<std::string>& inputs, std::vector<doub
   WriteShippable(mean, output, fp16, source + ")");
 }
 
-torch::Device TrainDevice(const TrainOptions& options) { return ParseDevice(options.device); }
+namespace {
 
-TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) {
-  TrainOptions options = options_in;
-  options.Check();
-  const int threads = core::SetNumThreads(options.threads);
-  const torch::Device device = ParseDevice(options.device);
-  torch::manual_seed(options.seed);  // initial weights
-  LogHeading(std::string("Training ") + (options.kind == TrainKind::kMvs ? "IGEV-MVS" : "IGEV-Stereo"));
-  THROW_CHECK(make_task != nullptr) << "RunTraining: no task factory";
-  std::unique_ptr<TrainTask> task = make_task(options);
-  torch::nn::Module& net = task->net();
-
-  // ---- Resume or initialise.
+// Resumes from options.resume ("auto": the latest checkpoint in output_dir, if any) with its
+// optimiser state, or loads init_weights and then the warm_start tensors into a fresh run.
+ResumeState ResumeOrInitialise(const TrainOptions& options, torch::nn::Module& net, AdamW* optimizer) {
   std::string resume = options.resume;
   if (resume == "auto") {
     resume = FindLatestCheckpoint(options.output_dir);
@@ -276,11 +267,6 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
       LOG_INFO << "No checkpoint in " << options.output_dir << ": starting fresh";
     }
   }
-  AdamWOptions adam;
-  adam.lr = options.lr;
-  adam.weight_decay = options.weight_decay;
-  adam.eps = options.eps;
-  AdamW optimizer(UniqueNamedParameters(net), adam);
   ResumeState state;
   if (!resume.empty()) {
     const std::string base = StripCkpt(resume);
@@ -301,7 +287,7 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
     core::LoadStateDictStrict(net, core::LoadCheckpoint(resume, "module."), resume);
     std::vector<std::pair<std::string, torch::Tensor>> optim;
     for (const auto& [name, rec] : ckpt::ReadTensorDict(base + ".optim.pt")) optim.emplace_back(name, core::ToTorch(rec));
-    optimizer.LoadStateTensors(optim, base + ".optim.pt");
+    optimizer->LoadStateTensors(optim, base + ".optim.pt");
     LOG_INFO << "Resumed from " << resume << " at step " << state.step;
   } else {
     if (!options.init_weights.empty()) {
@@ -319,24 +305,51 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
                << (options.init_weights.empty() ? "their initialisation" : "the initial weights");
     }
   }
+  return state;
+}
+
+// igev_train --eval: the held-out figures of the loaded weights, no training.
+TrainSummary EvaluateOnly(const TrainOptions& options, TrainTask& task, int64_t step, TrainSummary summary) {
+  Timer timer;
+  const ValFigures v = task.Validate(options.val_samples, options.val_iterations);
+  summary.val_error = v.error;
+  summary.val_percent = v.percent;
+  summary.val_count = v.samples;
+  summary.first_step = summary.last_step = step;
+  summary.seconds = timer.ElapsedSeconds();
+  LOG_INFO << "evaluation on " << options.val_data_dir << ": " << task.val_error_name() << " " << Fixed(v.error, 5) << ", "
+           << task.val_percent_name() << " " << Fixed(v.percent, 4) << " (" << v.samples << " samples, "
+           << options.val_iterations << " iterations, " << FormatDuration(summary.seconds) << ")";
+  return summary;
+}
+
+}  // namespace
+
+torch::Device TrainDevice(const TrainOptions& options) { return ParseDevice(options.device); }
+
+TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) {
+  TrainOptions options = options_in;
+  options.Check();
+  const int threads = core::SetNumThreads(options.threads);
+  const torch::Device device = ParseDevice(options.device);
+  torch::manual_seed(options.seed);  // initial weights
+  LogHeading(std::string("Training ") + (options.kind == TrainKind::kMvs ? "IGEV-MVS" : "IGEV-Stereo"));
+  THROW_CHECK(make_task != nullptr) << "RunTraining: no task factory";
+  std::unique_ptr<TrainTask> task = make_task(options);
+  torch::nn::Module& net = task->net();
+
+  AdamWOptions adam;
+  adam.lr = options.lr;
+  adam.weight_decay = options.weight_decay;
+  adam.eps = options.eps;
+  AdamW optimizer(UniqueNamedParameters(net), adam);
+  const ResumeState state = ResumeOrInitialise(options, net, &optimizer);
   net.to(device);
 
   TrainSummary summary;
   summary.val_error_name = task->val_error_name();
   summary.val_percent_name = task->val_percent_name();
-  if (options.eval_only) {
-    Timer timer;
-    const ValFigures v = task->Validate(options.val_samples, options.val_iterations);
-    summary.val_error = v.error;
-    summary.val_percent = v.percent;
-    summary.val_count = v.samples;
-    summary.first_step = summary.last_step = state.step;
-    summary.seconds = timer.ElapsedSeconds();
-    LOG_INFO << "evaluation on " << options.val_data_dir << ": " << task->val_error_name() << " " << Fixed(v.error, 5) << ", "
-             << task->val_percent_name() << " " << Fixed(v.percent, 4) << " (" << v.samples << " samples, "
-             << options.val_iterations << " iterations, " << FormatDuration(summary.seconds) << ")";
-    return summary;
-  }
+  if (options.eval_only) return EvaluateOnly(options, *task, state.step, summary);
 
   OneCycleOptions cycle;
   cycle.max_lr = options.lr;

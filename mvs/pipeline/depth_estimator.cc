@@ -59,6 +59,56 @@ torch::Tensor ToTensor(const Eigen::Matrix4d& m) {
   return t;
 }
 
+// A view an earlier run finished: its compute time and iterations from that run's summaries, and its
+// statistics from its files, so that a resumed run's summary says the same as an uninterrupted one
+// (the confidence map is written before the depth map).
+void RecordFinishedView(const ViewOutputPaths& paths, const MvsProblem& problem,
+                        const std::map<std::string, ViewDepthResult>& earlier_figures, ViewDepthResult* result) {
+  result->status = "skipped (exists)";
+  if (const auto it = earlier_figures.find(result->name); it != earlier_figures.end()) {
+    result->seconds = it->second.seconds;
+    result->iterations_run = it->second.iterations_run;
+  }
+  try {
+    const cv::Mat depth = io::ReadPfm(paths.depth_pfm);
+    const cv::Mat in_range = (depth >= problem.depth_min * 0.999) & (depth <= problem.depth_max * 1.001);
+    result->valid_fraction = cv::countNonZero(in_range) / static_cast<double>(depth.total());
+    result->width = depth.cols;
+    result->height = depth.rows;
+    if (FileExists(paths.confidence_pfm)) result->mean_confidence = cv::mean(io::ReadPfm(paths.confidence_pfm))[0];
+  } catch (const DataError& e) {
+    LOG_WARNING << "view " << result->name << ": cannot read its existing outputs (" << e.what() << ")";
+  }
+}
+
+// The network on one problem: the reference and its first num_views - 1 sources at the working size.
+IGEVMVSOutput EstimateProblem(IGEVMVS& net, const MvsScene& scene, const MvsProblem& problem, const WorkingSize& size,
+                              int num_views, const torch::Device& device) {
+  std::vector<int> views = {problem.ref};
+  for (size_t k = 0; k < problem.sources.size() && static_cast<int>(views.size()) < num_views; ++k) {
+    views.push_back(problem.sources[k]);
+  }
+  std::vector<torch::Tensor> images, intrinsics, extrinsics;
+  for (int v : views) {
+    const MvsView& view = scene.views[v];
+    images.push_back(LoadNormalizedImage(view.image_path, size));
+    const Eigen::Matrix3d K = ScaleIntrinsics(view.K, view.width, view.height, size.width, size.height);
+    torch::Tensor k = torch::eye(3, torch::kFloat64);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) k[r][c] = K(r, c);
+    intrinsics.push_back(k);
+    extrinsics.push_back(ToTensor(view.world_to_cam));
+  }
+  const torch::Tensor imgs = torch::stack(images).unsqueeze(0).to(device);
+  const torch::Tensor proj =
+      QuarterResolutionProjection(torch::stack(intrinsics).unsqueeze(0), torch::stack(extrinsics).unsqueeze(0))
+          .to(device);
+  const torch::Tensor dmin = torch::tensor({problem.depth_min}, torch::kFloat64).to(device);
+  const torch::Tensor dmax = torch::tensor({problem.depth_max}, torch::kFloat64).to(device);
+  torch::InferenceMode guard;
+  return net->forward(imgs, proj, dmin, dmax, /*test_mode=*/true);
+}
+
 }  // namespace
 
 std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std::string& out_dir,
@@ -121,23 +171,7 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
     result.depth_max = problem.depth_max;
     const ViewOutputPaths paths = MakeViewOutputPaths(out_dir, ref.name);
     if (!options.overwrite && FileExists(paths.depth_pfm)) {
-      result.status = "skipped (exists)";
-      if (const auto it = earlier_figures.find(ref.name); it != earlier_figures.end()) {
-        result.seconds = it->second.seconds;
-        result.iterations_run = it->second.iterations_run;
-      }
-      // The statistics of the earlier run, from its files, so that a resumed run's summary says
-      // the same as an uninterrupted one (the confidence map is written before the depth map).
-      try {
-        const cv::Mat depth = io::ReadPfm(paths.depth_pfm);
-        const cv::Mat in_range = (depth >= problem.depth_min * 0.999) & (depth <= problem.depth_max * 1.001);
-        result.valid_fraction = cv::countNonZero(in_range) / static_cast<double>(depth.total());
-        result.width = depth.cols;
-        result.height = depth.rows;
-        if (FileExists(paths.confidence_pfm)) result.mean_confidence = cv::mean(io::ReadPfm(paths.confidence_pfm))[0];
-      } catch (const DataError& e) {
-        LOG_WARNING << "view " << ref.name << ": cannot read its existing outputs (" << e.what() << ")";
-      }
+      RecordFinishedView(paths, problem, earlier_figures, &result);
       results.push_back(result);
       progress.Skip(ref.name, "outputs exist; --overwrite recomputes");
       continue;
@@ -147,32 +181,7 @@ std::vector<ViewDepthResult> RunDepthEstimation(const MvsScene& scene, const std
       const WorkingSize size =
           ComputeWorkingSize(ref.width, ref.height, options.max_image_size, options.width, options.height,
                              options.input_scale);
-      std::vector<int> views = {problem.ref};
-      for (size_t k = 0; k < problem.sources.size() && static_cast<int>(views.size()) < options.num_views; ++k) {
-        views.push_back(problem.sources[k]);
-      }
-      std::vector<torch::Tensor> images, intrinsics, extrinsics;
-      for (int v : views) {
-        const MvsView& view = scene.views[v];
-        images.push_back(LoadNormalizedImage(view.image_path, size));
-        const Eigen::Matrix3d K = ScaleIntrinsics(view.K, view.width, view.height, size.width, size.height);
-        torch::Tensor k = torch::eye(3, torch::kFloat64);
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) k[r][c] = K(r, c);
-        intrinsics.push_back(k);
-        extrinsics.push_back(ToTensor(view.world_to_cam));
-      }
-      const torch::Tensor imgs = torch::stack(images).unsqueeze(0).to(device);
-      const torch::Tensor proj =
-          QuarterResolutionProjection(torch::stack(intrinsics).unsqueeze(0), torch::stack(extrinsics).unsqueeze(0))
-              .to(device);
-      const torch::Tensor dmin = torch::tensor({problem.depth_min}, torch::kFloat64).to(device);
-      const torch::Tensor dmax = torch::tensor({problem.depth_max}, torch::kFloat64).to(device);
-      IGEVMVSOutput out;
-      {
-        torch::InferenceMode guard;
-        out = net->forward(imgs, proj, dmin, dmax, /*test_mode=*/true);
-      }
+      const IGEVMVSOutput out = EstimateProblem(net, scene, problem, size, options.num_views, device);
       const cv::Mat depth = ToMat(out.depth[0][0]);
       const cv::Mat confidence = ToMat(out.confidence[0][0]);
       const Eigen::Matrix3d K = ScaleIntrinsics(ref.K, ref.width, ref.height, size.width, size.height);
