@@ -79,27 +79,6 @@ torch::Tensor IGEVMVSImpl::UpsampleDisp(const torch::Tensor& disp, const torch::
 
 // ---- forward() and its stages.
 
-// What every stage uses: the options, the memory layout, the trace, the stage clock and bf16 autocast.
-struct IGEVMVSImpl::ForwardContext {
-  ForwardContext(const IGEVMVSOptions& o, const torch::Device& d, bool timing, IGEVMVSTrace* t)
-      : options(o),
-        device(d),
-        // 3-D volumes stay NCDHW: LibTorch 1.13's oneDNN 3-D convolutions are faster in it than in
-        // channels-last-3d here (measured 2.6x on the hourglass's stride-2 convolution).
-        layout{o.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous,
-               torch::MemoryFormat::Contiguous},
-        trace(t),
-        clock(timing, d),
-        // bf16: the 2-D convolution stages run under autocast; what leaves them is cast to float32 (F32).
-        autocast(o.bf16 && d.is_cpu()) {}
-  const IGEVMVSOptions& options;
-  torch::Device device;
-  core::TensorLayout layout;
-  core::Tracer trace;
-  core::StageClock clock;
-  Bf16Autocast autocast;
-};
-
 struct IGEVMVSImpl::ViewFeatures {
   std::vector<torch::Tensor> ref_feature;   // the reference view's pyramid; [0] joined with its stem_4 output
   torch::Tensor stem_2x;                    // the reference view's 1/2-resolution stem
@@ -147,7 +126,12 @@ IGEVMVSOutput IGEVMVSImpl::forward(const torch::Tensor& images, const torch::Ten
   const int64_t height = images.size(3), width = images.size(4);
   timings_ = IGEVMVSTimings();
   cpu_timings_ = IGEVMVSTimings();
-  ForwardContext ctx(options_, conv_hidden_1->weight.device(), timing_, trace);
+  // 3-D volumes stay NCDHW: LibTorch 1.13's oneDNN 3-D convolutions are faster in it than in
+  // channels-last-3d here (measured 2.6x on the hourglass's stride-2 convolution).
+  const core::TensorLayout layout{
+      options_.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous,
+      torch::MemoryFormat::Contiguous};
+  ForwardContext ctx(conv_hidden_1->weight.device(), layout, trace, timing_, options_.bf16);
 
   // Padded at the bottom and right to multiples of 32, which keeps the projections valid.
   const int64_t padded_h = (height + 31) / 32 * 32, padded_w = (width + 31) / 32 * 32;

@@ -148,7 +148,7 @@ class IGEVMVSImpl : public torch::nn::Module {
 
  private:
   // The stages of forward() and their results (igev_mvs.cc).
-  struct ForwardContext;
+  using ForwardContext = core::ForwardContext;
   struct ViewFeatures;
   struct GeometryEncoding;
   ViewFeatures ExtractFeatures(const torch::Tensor& imgs, int64_t batch, int64_t num_views, ForwardContext& ctx);

@@ -76,27 +76,12 @@ torch::Tensor IGEVStereoImpl::UpsampleDisp(const torch::Tensor& disp, const torc
 
 // ---- forward() and its stages.
 
-// What every stage uses: the options, dtype, memory layout, trace, stage clock and bf16 autocast.
-struct IGEVStereoImpl::ForwardContext {
-  ForwardContext(const IGEVStereoOptions& o, const torch::Device& d, torch::ScalarType t, bool timing,
-                 IGEVStereoTrace* tr)
-      : options(o),
-        device(d),
-        dtype(t),
-        layout{o.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous,
-               o.channels_last_3d ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous},
-        trace(tr),
-        clock(timing, d),
-        // bf16 (CPU only): the 2-D convolution stages run under autocast; what leaves them is cast
-        // to float32 (F32).
-        autocast(o.bf16 && d.is_cpu()) {}
-  const IGEVStereoOptions& options;
-  torch::Device device;
+// core::ForwardContext with the dtype the volumes are built in.
+struct IGEVStereoImpl::ForwardContext : core::ForwardContext {
+  ForwardContext(const torch::Device& d, const core::TensorLayout& l, IGEVStereoTrace* t, bool timing, bool bf16,
+                 torch::ScalarType type)
+      : core::ForwardContext(d, l, t, timing, bf16), dtype(type) {}
   torch::ScalarType dtype;
-  core::TensorLayout layout;
-  core::Tracer trace;
-  core::StageClock clock;
-  Bf16Autocast autocast;
 };
 
 struct IGEVStereoImpl::PairFeatures {
@@ -129,7 +114,10 @@ IGEVStereoOutput IGEVStereoImpl::forward(const torch::Tensor& left, const torch:
   }
   timings_ = IGEVStereoTimings();
   cpu_timings_ = IGEVStereoTimings();
-  ForwardContext ctx(options_, device, dtype, timing_, trace);
+  const core::TensorLayout layout{
+      options_.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous,
+      options_.channels_last_3d ? torch::MemoryFormat::ChannelsLast3d : torch::MemoryFormat::Contiguous};
+  ForwardContext ctx(device, layout, trace, timing_, options_.bf16, dtype);
 
   // Normalisation 2·(x/255) − 1 of the padded 0..255 images (padding commutes with it).
   auto normalise = [&](const torch::Tensor& image) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "io/base/progress.h"
+#include "stereo/core/autocast.h"
 
 namespace igev::core {
 
@@ -56,6 +57,19 @@ class StageClock {
   void Lap(double* wall, double* cpu);
   bool enabled_, cuda_;
   WallCpuTimer total_, stage_;
+};
+
+// What every stage of a forward() uses: the device, the memory layout, the trace, the stage clock
+// and bf16 autocast (CPU only: the 2-D convolution stages switch it on and off; what leaves them
+// is cast to float32 with F32).
+struct ForwardContext {
+  ForwardContext(const torch::Device& d, const TensorLayout& l, Trace* t, bool timing, bool bf16)
+      : device(d), layout(l), trace(t), clock(timing, d), autocast(bf16 && d.is_cpu()) {}
+  torch::Device device;
+  TensorLayout layout;
+  Tracer trace;
+  StageClock clock;
+  Bf16Autocast autocast;
 };
 
 }  // namespace igev::core
