@@ -102,8 +102,8 @@ TEST(ShippedModel, LoadsStrictlyAndFindsASlantedPlane) {
   const double median = rel.median().item<double>();
   const double within_5pct = (rel < 0.05).to(torch::kFloat64).mean().item<double>();
   std::cout << "slanted plane: median relative depth error " << median << ", within 5% " << within_5pct << "\n";
-  // The shipped model: median 2.3%, 90% within 5%. The model shipped before it (never trained on
-  // rows of cameras): median 5.8%, 41% within 5%. An untrained network: tens of percent.
+  // The bounds hold for a model trained on rows of cameras (docs/benchmarks.md has the figures); a
+  // model never trained on them misses them by far, an untrained network by tens of percent.
   EXPECT_LT(median, 0.04) << "median relative depth error";
   EXPECT_GT(within_5pct, 0.85) << "share of pixels within 5% of the plane's depth";
 }
