@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
     const TrainSummary s = RunTraining(o, is_mvs ? MakeMvsTask : MakeStereoTask);
     if (o.eval_only) {
       std::cout << s.val_error_name << " " << s.val_error << "\n"
-                << s.val_percent_name << " " << s.val_percent << "\nsamples " << s.val_count << "\n";
+                << s.val_rate_name << " " << s.val_rate << "\nsamples " << s.val_count << "\n";
       return EXIT_SUCCESS;
     }
     std::cout << "steps " << s.first_step << " -> " << s.last_step << ", " << s.steps_per_hour

@@ -264,8 +264,13 @@ std::vector<std::string> SceneFlowPassDirs(const std::string& root, const std::s
 
 std::vector<StereoSampleInfo> ListSceneFlow(const std::string& root, const StereoDatasetOptions& options) {
   std::string pass = options.sceneflow_pass;
-  if (pass.empty()) pass = SceneFlowPassDirs(root, "frames_finalpass").empty() ? "frames_cleanpass" : "frames_finalpass";
-  const std::vector<std::string> pass_dirs = SceneFlowPassDirs(root, pass);
+  std::vector<std::string> pass_dirs;
+  if (pass.empty()) {
+    // finalpass when there is one (the authors' choice), else cleanpass.
+    pass_dirs = SceneFlowPassDirs(root, "frames_finalpass");
+    pass = pass_dirs.empty() ? "frames_cleanpass" : "frames_finalpass";
+  }
+  if (pass_dirs.empty()) pass_dirs = SceneFlowPassDirs(root, pass);
   if (pass_dirs.empty()) THROW_DATA_ERROR(Join(root, pass)) << "Scene Flow image pass folder does not exist";
   std::vector<StereoSampleInfo> samples;
   int skipped = 0;

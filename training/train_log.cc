@@ -43,8 +43,8 @@ std::vector<std::vector<double>> ReadCsv(const std::string& path) {
 }  // namespace
 
 TrainLog::TrainLog(const std::string& dir, int64_t resume_step, std::string metric_name, std::string val_error,
-                   std::string val_percent)
-    : dir_(dir), metric_name_(std::move(metric_name)), val_error_(std::move(val_error)), val_percent_(std::move(val_percent)) {
+                   std::string val_rate)
+    : dir_(dir), metric_name_(std::move(metric_name)), val_error_(std::move(val_error)), val_rate_(std::move(val_rate)) {
   CreateDirs(dir_);
   for (const auto& r : ReadCsv(JoinPath(dir_, "log.csv"))) {
     if (r.size() < 7 || r[0] > resume_step) continue;
@@ -68,11 +68,11 @@ void TrainLog::Flush() const {
     }
   }, false);
   WriteFileAtomically(JoinPath(dir_, "val.csv"), [&](std::ostream& out) {
-    out << "step," << val_error_ << ',' << val_percent_ << ",seconds\n" << std::setprecision(8);
-    for (const ValRecord& r : vals_) out << r.step << ',' << r.error << ',' << r.percent << ',' << r.seconds << '\n';
+    out << "step," << val_error_ << ',' << val_rate_ << ",seconds\n" << std::setprecision(8);
+    for (const ValRecord& r : vals_) out << r.step << ',' << r.error << ',' << r.rate << ',' << r.seconds << '\n';
   }, false);
   try {
-    PlotCurves(JoinPath(dir_, "curves.png"), steps_, vals_, metric_name_, val_error_, val_percent_);
+    PlotCurves(JoinPath(dir_, "curves.png"), steps_, vals_, metric_name_, val_error_, val_rate_);
   } catch (const std::exception& e) {
     LOG_WARNING << "could not draw the training curves: " << e.what();
   }
@@ -157,7 +157,7 @@ void DrawPanel(cv::Mat& img, const cv::Rect& box, const std::string& title,
 }  // namespace
 
 void PlotCurves(const std::string& path, const std::vector<StepRecord>& steps, const std::vector<ValRecord>& vals,
-                const std::string& metric_name, const std::string& val_error, const std::string& val_percent) {
+                const std::string& metric_name, const std::string& val_error, const std::string& val_rate) {
   const int width = 1000, height = 760;
   cv::Mat img(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   std::vector<cv::Point2d> loss, loss_smooth, metric, metric_smooth, va, vb;
@@ -175,7 +175,7 @@ void PlotCurves(const std::string& path, const std::vector<StepRecord>& steps, c
   }
   for (const ValRecord& r : vals) {
     va.emplace_back(r.step, r.error);
-    vb.emplace_back(r.step, r.percent);
+    vb.emplace_back(r.step, r.rate);
   }
   const cv::Scalar light(230, 190, 150), dark(160, 60, 0), orange(0, 120, 230), green(40, 150, 40);
   const cv::Rect top(70, 30, width - 100, 180), mid(70, 270, width - 100, 180), bottom(70, 510, width - 100, 180);
@@ -183,7 +183,7 @@ void PlotCurves(const std::string& path, const std::vector<StepRecord>& steps, c
             {{"loss", light}, {"smoothed", dark}}, true);
   DrawPanel(img, mid, "training batch " + metric_name + " (log scale)", {{metric, light}, {metric_smooth, dark}},
             {{metric_name, light}, {"smoothed", dark}}, true);
-  DrawPanel(img, bottom, "validation (held-out set)", {{va, orange}, {vb, green}}, {{val_error, orange}, {val_percent, green}},
+  DrawPanel(img, bottom, "validation (held-out set)", {{va, orange}, {vb, green}}, {{val_error, orange}, {val_rate, green}},
             false);
   cv::putText(img, "step", {width / 2 - 15, height - 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
   WriteFileAtomicallyVia(path, [&](const std::string& tmp) {

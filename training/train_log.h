@@ -20,16 +20,16 @@ struct StepRecord {
 
 struct ValRecord {
   int64_t step = 0;
-  double error = 0, percent = 0, seconds = 0;  // ValFigures
+  double error = 0, rate = 0, seconds = 0;  // ValFigures
 };
 
 class TrainLog {
  public:
   // Opens (or creates) the logs under `dir`. Existing rows with step > `resume_step` are dropped
   // (a resumed run rewrites what the interrupted one logged after its checkpoint).
-  // metric_name / val_error / val_percent name the columns.
+  // metric_name / val_error / val_rate name the columns.
   TrainLog(const std::string& dir, int64_t resume_step, std::string metric_name, std::string val_error,
-           std::string val_percent);
+           std::string val_rate);
 
   void Add(const StepRecord& r);
   void Add(const ValRecord& r);
@@ -40,7 +40,7 @@ class TrainLog {
   const std::vector<ValRecord>& validations() const { return vals_; }
 
  private:
-  std::string dir_, metric_name_, val_error_, val_percent_;
+  std::string dir_, metric_name_, val_error_, val_rate_;
   std::vector<StepRecord> steps_;
   std::vector<ValRecord> vals_;
 };
@@ -48,6 +48,6 @@ class TrainLog {
 // Draws the loss (raw and smoothed, log scale) and metric curves over steps, plus the validation
 // figures, into a PNG (atomic).
 void PlotCurves(const std::string& path, const std::vector<StepRecord>& steps, const std::vector<ValRecord>& vals,
-                const std::string& metric_name, const std::string& val_error, const std::string& val_percent);
+                const std::string& metric_name, const std::string& val_error, const std::string& val_rate);
 
 }  // namespace igev::training

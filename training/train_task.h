@@ -20,10 +20,10 @@ struct StepOutput {
   double metric = 0;    // the training batch figure (MVS abs-rel, stereo EPE) of the final prediction
 };
 
-// The two figures a validation reports, named by the task (val_error_name, val_percent_name).
+// The two figures a validation reports, named by the task (val_error_name, val_rate_name).
 struct ValFigures {
   double error = 0;    // MVS: abs_rel; stereo: EPE
-  double percent = 0;  // MVS: within 1% of the depth; stereo: bad-3
+  double rate = 0;     // MVS: share of pixels within 1% of the depth (0-1); stereo: bad-3 (%)
   int samples = 0;
 };
 
@@ -44,7 +44,7 @@ class TrainTask {
   // Column names of the training metric and the two validation figures.
   virtual std::string metric_name() const = 0;
   virtual std::string val_error_name() const = 0;
-  virtual std::string val_percent_name() const = 0;
+  virtual std::string val_rate_name() const = 0;
 };
 
 // The device TrainOptions.device names; throws igev::Error for a bad or unavailable one.

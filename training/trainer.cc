@@ -313,12 +313,12 @@ TrainSummary EvaluateOnly(const TrainOptions& options, TrainTask& task, int64_t 
   Timer timer;
   const ValFigures v = task.Validate(options.val_samples, options.val_iterations);
   summary.val_error = v.error;
-  summary.val_percent = v.percent;
+  summary.val_rate = v.rate;
   summary.val_count = v.samples;
   summary.first_step = summary.last_step = step;
   summary.seconds = timer.ElapsedSeconds();
   LOG_INFO << "evaluation on " << options.val_data_dir << ": " << task.val_error_name() << " " << Fixed(v.error, 5) << ", "
-           << task.val_percent_name() << " " << Fixed(v.percent, 4) << " (" << v.samples << " samples, "
+           << task.val_rate_name() << " " << Fixed(v.rate, 4) << " (" << v.samples << " samples, "
            << options.val_iterations << " iterations, " << FormatDuration(summary.seconds) << ")";
   return summary;
 }
@@ -348,7 +348,7 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
 
   TrainSummary summary;
   summary.val_error_name = task->val_error_name();
-  summary.val_percent_name = task->val_percent_name();
+  summary.val_rate_name = task->val_rate_name();
   if (options.eval_only) return EvaluateOnly(options, *task, state.step, summary);
 
   OneCycleOptions cycle;
@@ -361,7 +361,7 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
            << LrScheduleModeName(options.lr_schedule) << ", total " << cycle.total_steps << "), threads " << threads
            << ", device " << options.device << (options.bf16 ? ", bf16 autocast" : "");
 
-  TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_error_name(), task->val_percent_name());
+  TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_error_name(), task->val_rate_name());
   summary.first_step = summary.last_step = state.step;
   g_stop_signal.store(0);
   auto old_int = std::signal(SIGINT, HandleStopSignal);
@@ -371,12 +371,12 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
     if (options.val_data_dir.empty()) return;
     Timer timer;
     const ValFigures v = task->Validate(options.val_samples, options.val_iterations);
-    log.Add(ValRecord{step, v.error, v.percent, timer.ElapsedSeconds()});
+    log.Add(ValRecord{step, v.error, v.rate, timer.ElapsedSeconds()});
     summary.val_error = v.error;
-    summary.val_percent = v.percent;
+    summary.val_rate = v.rate;
     summary.val_count = v.samples;
     LOG_INFO << "validation at step " << step << ": " << task->val_error_name() << " " << Fixed(v.error, 5) << ", "
-             << task->val_percent_name() << " " << Fixed(v.percent, 4) << " (" << v.samples << " samples, "
+             << task->val_rate_name() << " " << Fixed(v.rate, 4) << " (" << v.samples << " samples, "
              << FormatDuration(timer.ElapsedSeconds()) << ")";
   };
   auto checkpoint = [&](int64_t step, double elapsed) {

@@ -102,9 +102,9 @@ struct TrainSummary {
   std::string last_checkpoint;
   bool interrupted = false;    // stopped by SIGINT / SIGTERM (a checkpoint was written)
   // The last validation's figures (MVS: abs_rel, within_1pct; stereo: epe, bad3_pct), if any.
-  double val_error = 0, val_percent = 0;
+  double val_error = 0, val_rate = 0;
   int val_count = 0;
-  std::string val_error_name, val_percent_name;
+  std::string val_error_name, val_rate_name;
 };
 
 // Runs (or resumes) training of the network make_task builds (options.kind names it in the logs);

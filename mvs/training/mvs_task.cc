@@ -139,7 +139,7 @@ class MvsTask : public TrainTask {
   void SetTrainMode() override { net_->train(true); }
   std::string metric_name() const override { return "abs_rel"; }
   std::string val_error_name() const override { return "abs_rel"; }
-  std::string val_percent_name() const override { return "within_1pct"; }
+  std::string val_rate_name() const override { return "within_1pct"; }
 
   StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) override {
     std::vector<MvsSample> samples;
@@ -184,7 +184,7 @@ class MvsTask : public TrainTask {
     });
     if (figures.samples > 0) {
       figures.error = rel / figures.samples;
-      figures.percent = within / figures.samples;
+      figures.rate = within / figures.samples;
     }
     return figures;
   }

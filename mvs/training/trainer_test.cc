@@ -198,7 +198,7 @@ TEST(Trainer, CheckpointLoadsBackStrictlyAndBitExactly) {
   EXPECT_EQ(alone.val_count, with_training_set.val_count);
   EXPECT_GT(alone.val_error, 0.0);
   EXPECT_NEAR(alone.val_error, with_training_set.val_error, 1e-9 * with_training_set.val_error);
-  EXPECT_NEAR(alone.val_percent, with_training_set.val_percent, 1e-9);
+  EXPECT_NEAR(alone.val_rate, with_training_set.val_rate, 1e-9);
   e.eval_only = false;
   e.output_dir = out;
   EXPECT_THROW(RunTraining(e, MakeMvsTask), Error);

@@ -163,17 +163,14 @@ StereoTrainingSet::StereoTrainingSet(const StereoTrainingSetOptions& options) : 
 StereoTrainingSample StereoTrainingSet::Load(int64_t index) const {
   THROW_CHECK(index >= 0 && index < size()) << "stereo sample " << index << " of " << size();
   const io::StereoSampleInfo& info = samples_[index];
+  // LoadStereoSample checks the right image and the ground truth against the left image's size.
+  const io::StereoSample gt = io::LoadStereoSample(info);
   StereoTrainingSample s;
   s.name = info.left_path;
   s.left = io::ReadImageRgb(info.left_path);
   s.right = io::ReadImageRgb(info.right_path);
-  if (s.left.size() != s.right.size()) {
-    THROW_DATA_ERROR(info.right_path) << "right image is " << s.right.cols << "x" << s.right.rows << ", the left "
-                                      << s.left.cols << "x" << s.left.rows;
-  }
   // Unknown ground truth is NaN; the authors' training sets use |d| < 512 (dense sets) and d > 0
   // (KITTI) as valid, and Middlebury's mask0nocc where it exists.
-  const io::StereoSample gt = io::LoadStereoSample(info);
   s.disparity = gt.gt.clone();
   s.valid = cv::Mat(s.disparity.size(), CV_32F);
   s.disparity.forEach<float>([&](float& v, const int* p) {
@@ -182,10 +179,6 @@ StereoTrainingSample StereoTrainingSet::Load(int64_t index) const {
     if (!valid) v = 0;
   });
   if (options_.kind == "middlebury" && !gt.nonocc.empty()) s.valid.setTo(0, gt.nonocc != 255);
-  if (s.disparity.size() != s.left.size()) {
-    THROW_DATA_ERROR(info.gt_path) << "disparity is " << s.disparity.cols << "x" << s.disparity.rows
-                                   << ", the image " << s.left.cols << "x" << s.left.rows;
-  }
   return s;
 }
 

@@ -88,7 +88,7 @@ class StereoTask : public TrainTask {
   int64_t train_size() const override { return train_ ? train_->size() : 0; }
   std::string metric_name() const override { return "epe"; }
   std::string val_error_name() const override { return "epe"; }
-  std::string val_percent_name() const override { return "bad3_pct"; }
+  std::string val_rate_name() const override { return "bad3_pct"; }
 
   // train_stereo.py: model.train(); model.module.freeze_bn() puts every BatchNorm2d in eval mode
   // (running statistics used and not updated; affine parameters still trained). BatchNorm3d trains.
@@ -150,7 +150,7 @@ class StereoTask : public TrainTask {
     });
     if (figures.samples > 0) {
       figures.error = epe / figures.samples;
-      figures.percent = 100.0 * bad / pixels;
+      figures.rate = 100.0 * bad / pixels;
     }
     return figures;
   }
