@@ -10,7 +10,7 @@ add_custom_command(
   DEPENDS ${IGEV_REPORT_ASSETS} ${CMAKE_CURRENT_SOURCE_DIR}/embed_assets.cmake
   COMMENT "Embedding the report page assets")
 igev_add_library(NAME igev_report
-  SRCS report.h html.h html.cc cloud_pack.h cloud_pack.cc report_util.h report_util.cc workspace_report.cc
+  SRCS report.h html.h html.cc cloud_pack.h cloud_pack.cc report_util.h report_util.cc workspace_parts.h workspace_report.cc workspace_page.cc
        eval_report.cc ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cc
   PUBLIC_LINK_LIBS igev_io igev_mvs_scene nlohmann_json::nlohmann_json)
 

@@ -10,9 +10,10 @@
 #   STAGE=2 scripts/train_mvs_model.sh W     # 1,200 steps from stage 1, 5 views
 #   STAGE=3 THREADS=1 scripts/train_mvs_model.sh W   # 700 steps from stage 2, rows of cameras, stereo layers
 #   STAGE=4 scripts/train_mvs_model.sh W     # 1,500 steps from stage 3, more photographs, more rows
-#   build/bin/igev_train export --in W/run_stage4/checkpoints/step_0001500.ckpt --out data/models/igev_mvs.ckpt --fp16
+#   STAGE=5 scripts/train_mvs_model.sh W     # 1,500 steps from stage 4 on 300 new scans, photographs only
+#   build/bin/igev_train export --in W/run_stage5/checkpoints/step_0001500.ckpt --out data/models/igev_mvs.ckpt --fp16
 # Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5),
-# STAGE=3 stage 2's (commit 85c6cd7) and STAGE=4 stage 3's (commit ced4094).
+# STAGE=3 stage 2's (commit 85c6cd7), STAGE=4 stage 3's (commit ced4094) and STAGE=5 stage 4's (commit d761942).
 # Stage 1 ran before this script existed and its render seed was not recorded: STAGE=1 renders
 # 60 scans of seed 0 with the settings it had (320x256, 16 views, 3 lights, 0-2 backdrop walls), so
 # it reproduces the recipe, not the bytes. Stage 2 trains on 100 new scans (seed 2027) that have
@@ -24,14 +25,15 @@
 # (--warm-start) and widens each sample's depth range by up to half its span (--range-widening 0.5).
 # Stage 4 renders 200 more walled scans (seed 2060), 80% of them rows (--linear-rigs 0.8) and 80%
 # of the textures photographs (--photo-probability 0.8, against 0.5 before), and trains on them from
-# stage 3's file at peak lr 1e-4 with the range widening of stage 3.
-# Stages 1 and 2 validate on 4 held-out scans with walls (seed 12346), stages 3 and 4 on 4 held-out rows
+# stage 3's file at peak lr 1e-4 with the range widening of stage 3. Stage 5 does the same on 300 new
+# walled scans (seed 2070) whose textures are all photographs (--photo-probability 1).
+# Stages 1 and 2 validate on 4 held-out scans with walls (seed 12346), stages 3 to 5 on 4 held-out rows
 # (seed 12347); the model card also evaluates on 4 open ones (seed 12345). None is trained on.
 #
-# Environment: STAGE (1-4, default 4), STEPS (total steps, the one-cycle spans STEPS + 100;
-# default 2000, 1200, 700 and 1500), INIT (start from these weights with a fresh optimiser; default in
+# Environment: STAGE (1-5, default 5), STEPS (total steps, the one-cycle spans STEPS + 100;
+# default 2000, 1200, 700, 1500 and 1500), INIT (start from these weights with a fresh optimiser; default in
 # stages 2 and 3: the file the stage before shipped, see above; ignored once the run has a checkpoint),
-# SEED (training seed, default 666, 2027, 2052 and 2061), THREADS (default 1; the shipped stage 3 ran with 2;
+# SEED (training seed, default 666, 2027, 2052, 2061 and 2071), THREADS (default 1; the shipped stage 3 ran with 2;
 # see train_stereo_model.sh on threads and nice), BIN (default build/bin).
 # Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_mvs.ckpt --fp16`.
 set -euo pipefail
@@ -42,7 +44,7 @@ INIT=${INIT:+$(realpath -m "$INIT")}
 cd "$(dirname "$0")/.."
 BIN=$(realpath -m "${BIN:-build/bin}")
 THREADS=${THREADS:-1}
-STAGE=${STAGE:-4}
+STAGE=${STAGE:-5}
 case "$STAGE" in
   1) STEPS=${STEPS:-2000}; SEED=${SEED:-666}; views=3
      scans=(--num-scenes 60 --seed 0); train_set=mvs_open ;;
@@ -52,21 +54,23 @@ case "$STAGE" in
      scans=(--num-scenes 200 --seed 2050 --min-walls 3 --linear-rigs 0.6); train_set=mvs_rows ;;
   4) STEPS=${STEPS:-1500}; SEED=${SEED:-2061}; views=5
      scans=(--num-scenes 200 --seed 2060 --min-walls 3 --linear-rigs 0.8 --photo-probability 0.8); train_set=mvs_photo ;;
-  *) echo "train_mvs_model: STAGE must be 1, 2, 3 or 4, not '$STAGE'" >&2; exit 1 ;;
+  5) STEPS=${STEPS:-1500}; SEED=${SEED:-2071}; views=5
+     scans=(--num-scenes 300 --seed 2070 --min-walls 3 --linear-rigs 0.8 --photo-probability 1); train_set=mvs_photo2 ;;
+  *) echo "train_mvs_model: STAGE must be 1 to 5, not '$STAGE'" >&2; exit 1 ;;
 esac
 val_set=mvs_val_walls
 stage_args=()
 if [ "$STAGE" = 3 ]; then
   val_set=mvs_val_rows
   stage_args=(--range-widening 0.5 --warm-start "$(realpath data/models/igev_stereo.ckpt)")
-elif [ "$STAGE" = 4 ]; then
+elif [ "$STAGE" -ge 4 ]; then
   val_set=mvs_val_rows
   stage_args=(--range-widening 0.5 --lr 1e-4)
 fi
 mkdir -p "$WORK"
 if [ "$STAGE" != 1 ] && [ -z "$INIT" ]; then
   prev=$((STAGE - 1))
-  case "$STAGE" in 2) commit=e0e3cb5 ;; 3) commit=85c6cd7 ;; *) commit=ced4094 ;; esac
+  case "$STAGE" in 2) commit=e0e3cb5 ;; 3) commit=85c6cd7 ;; 4) commit=ced4094 ;; *) commit=d761942 ;; esac
   INIT=$WORK/mvs_stage${prev}_shipped.ckpt
   if [ ! -f "$INIT" ]; then
     git show "$commit:data/models/igev_mvs.ckpt" > "$INIT.tmp" ||
