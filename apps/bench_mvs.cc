@@ -51,30 +51,17 @@
 #include <vector>
 
 #include "apps/app_util.h"
-#include "apps/bench_device.h"
-#include "apps/bench_util.h"
+#include "apps/bench_network.h"
 #include "io/base/check.h"
-#include "io/base/file_util.h"
-#include "io/base/logging.h"
-#include "io/base/progress.h"
 #include "mvs/igev_mvs.h"
-#include "stereo/core/cpu_allocator.h"
 #include "stereo/core/runtime.h"
-#include "stereo/core/winograd_conv.h"
 #include "stereo/core/state_dict.h"
+#include "stereo/core/winograd_conv.h"
 
 namespace {
 
 using namespace igev;
-using apps::CudaBf16Autocast;
-using apps::CudaSettings;
-using apps::GpuPeak;
-using apps::ReadGpuPeak;
-using apps::ResetGpuPeak;
-using apps::Sync;
-using apps::Median;
-using apps::ReadStatusMiB;
-using apps::ResetPeakRss;
+using namespace igev::apps;
 
 struct Size {
   int views, height, width;
@@ -172,30 +159,19 @@ Input OnDevice(const Input& in, const torch::Device& device) {
 // Logs the stage times (wall / process CPU seconds) of every run. On CUDA each timed forward is
 // synchronised before and after (stage timers off), bf16 runs under CUDA autocast, and *gpu_peak
 // receives the allocator's peaks over the timed runs.
-mvs::IGEVMVSOutput TimeRuns(mvs::IGEVMVS& net, const Input& in, int warmup, int repeats, std::vector<double>* times,
+mvs::IGEVMVSOutput TimeRuns(mvs::IGEVMVS& net, const Input& in, const NetworkBenchFlags& f, std::vector<double>* times,
                             const std::string& label, const torch::Device& device, bool cuda_bf16,
                             GpuPeak* gpu_peak) {
   CudaBf16Autocast autocast(cuda_bf16 && device.is_cuda());
-  for (int i = 0; i < warmup; ++i) net->forward(in.images, in.proj, in.depth_min, in.depth_max);
+  const auto forward = [&] { return net->forward(in.images, in.proj, in.depth_min, in.depth_max); };
+  for (int i = 0; i < f.warmup; ++i) forward();
   mvs::IGEVMVSOutput out;
   if (device.is_cuda()) {
-    net->set_timing(false);
-    Sync(device);
-    ResetGpuPeak(device);
-    for (int r = 0; r < repeats; ++r) {
-      Sync(device);
-      Timer timer;
-      out = net->forward(in.images, in.proj, in.depth_min, in.depth_max);
-      Sync(device);
-      times->push_back(timer.ElapsedSeconds());
-      LOG_INFO << label << " run " << r + 1 << ": total " << times->back() << " s (synchronised)";
-    }
-    *gpu_peak = ReadGpuPeak(device);
-    net->set_timing(true);
+    *times = TimeSynchronised(net, device, f.repeats, label, [&] { out = forward(); }, gpu_peak);
     return out;
   }
-  for (int r = 0; r < repeats; ++r) {
-    out = net->forward(in.images, in.proj, in.depth_min, in.depth_max);
+  for (int r = 0; r < f.repeats; ++r) {
+    out = forward();
     const mvs::IGEVMVSTimings& t = net->timings();
     const mvs::IGEVMVSTimings& c = net->cpu_timings();
     times->push_back(t.total);
@@ -208,83 +184,175 @@ mvs::IGEVMVSOutput TimeRuns(mvs::IGEVMVS& net, const Input& in, int warmup, int 
   return out;
 }
 
+// --bf16 / --adaptive: the mode network against the float32 one on every input.
+void CompareMode(const NetworkBenchFlags& f, mvs::IGEVMVS& net, mvs::IGEVMVS& mode_net, const std::vector<Input>& inputs,
+                 const torch::Device& device, int num_threads, int iters, int num_samples) {
+  mode_net->eval();
+  mode_net->set_timing(true);
+  const std::string mode = f.ModeName();
+  LOG_INFO << "bench_mvs: "
+           << (device.is_cuda() ? f.device_name + " (" + CudaSettings().dump() + ")" : std::to_string(num_threads) + " threads")
+           << ", mode '" << mode << "' against float32 with " << iters << " iterations, "
+           << (f.weights.empty() ? "random weights" : "weights " + f.weights);
+  std::ostringstream table;
+  table << "| input | mode | iters run | mode s | fp32 s | speed-up | depth max | depth mean | index max (samples) | "
+           "index mean (samples) |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  nlohmann::json report = nlohmann::json::array();
+  for (const Input& host_in : inputs) {
+    const Input in = OnDevice(host_in, device);
+    std::vector<double> mode_times, ref_times;
+    GpuPeak mode_peak, ref_peak;
+    const mvs::IGEVMVSOutput mode_out = TimeRuns(mode_net, in, f, &mode_times, mode, device, f.bf16, &mode_peak);
+    const mvs::IGEVMVSOutput ref_out = TimeRuns(net, in, f, &ref_times, "fp32", device, false, &ref_peak);
+    const torch::Tensor dd = (mode_out.depth - ref_out.depth).abs();
+    const torch::Tensor di = (mode_out.index - ref_out.index).abs() * static_cast<double>(num_samples - 1);
+    const double depth_max = dd.max().item<double>(), depth_mean = dd.mean().item<double>();
+    const double index_max = di.max().item<double>(), index_mean = di.mean().item<double>();
+    char line[512];
+    std::snprintf(line, sizeof(line),
+                  device.is_cuda() ? "| %s | %s | %d/%d | %.4f | %.4f | %.2f | %.4g | %.4g | %.4g | %.4g |\n"
+                                   : "| %s | %s | %d/%d | %.2f | %.2f | %.2f | %.4g | %.4g | %.4g | %.4g |\n",
+                  in.name.c_str(), mode.c_str(), mode_out.iterations_run, iters, Median(mode_times), Median(ref_times),
+                  Median(ref_times) / Median(mode_times), depth_max, depth_mean, index_max, index_mean);
+    table << line;
+    LOG_INFO << in.name << ": last mean update " << mode_out.last_mean_update << " samples";
+    nlohmann::json row = ModeComparisonRow(f, in.name, iters, mode_out.iterations_run, num_threads, mode_times,
+                                           ref_times, device, mode_peak, ref_peak);
+    row["depth_max_abs_diff"] = depth_max;
+    row["depth_mean_abs_diff"] = depth_mean;
+    row["index_max_abs_diff_samples"] = index_max;
+    row["index_mean_abs_diff_samples"] = index_mean;
+    report.push_back(row);
+  }
+  PrintBenchResults(table.str(), report, f.json_path);
+}
+
+// Wall and process CPU seconds of each stage, one entry per run.
+struct StageSamples {
+  std::vector<double> total, features, cost, reg, iteration, upsample;
+
+  void Add(const mvs::IGEVMVSTimings& t, bool with_total) {
+    if (with_total) total.push_back(t.total);
+    features.push_back(t.features);
+    cost.push_back(t.cost_volume);
+    reg.push_back(t.regularisation);
+    iteration.push_back(Median(t.iterations));
+    upsample.push_back(t.upsampling);
+  }
+  // The medians as a JSON object with the given key suffix ("_s" for wall, "" for CPU).
+  nlohmann::json Medians(const std::string& suffix) const {
+    return {{"features" + suffix, Median(features)},      {"cost_volume" + suffix, Median(cost)},
+            {"regularisation" + suffix, Median(reg)},     {"gru_iteration" + suffix, Median(iteration)},
+            {"upsampling" + suffix, Median(upsample)}};
+  }
+};
+
+// One input of the main table: stage medians, peak memory; its table line(s) go to *table.
+nlohmann::json BenchInput(const NetworkBenchFlags& f, mvs::IGEVMVS& net, const Input& in, const torch::Device& device,
+                          int iters, int num_threads, std::ostringstream* table) {
+  const bool cuda = device.is_cuda();
+  const Size size{static_cast<int>(in.images.size(1)), static_cast<int>(in.images.size(3)),
+                  static_cast<int>(in.images.size(4))};
+  const std::string label = std::to_string(size.views) + "x" + std::to_string(size.height) + "x" + std::to_string(size.width);
+  const auto forward = [&] { net->forward(in.images, in.proj, in.depth_min, in.depth_max); };
+  net->set_iterations(1);
+  for (int i = 0; i < f.warmup; ++i) forward();
+  net->set_iterations(iters);
+  ResetPeakRss();
+  StageSamples wall, cpu;
+  GpuPeak gpu_peak;
+  if (cuda) wall.total = TimeSynchronised(net, device, f.repeats, label, forward, &gpu_peak);
+  // On CUDA one more run, with the stage timers on, for the (unsynchronised) stage columns.
+  for (int r = 0; r < (cuda ? 1 : f.repeats); ++r) {
+    forward();
+    if (cuda) Sync(device);
+    wall.Add(net->timings(), /*with_total=*/!cuda);
+    cpu.Add(net->cpu_timings(), /*with_total=*/true);
+    LOG_INFO << label << " run " << r + 1 << "/" << f.repeats << ": " << net->timings().total << " s wall, "
+             << net->cpu_timings().total << " s CPU" << (cuda ? " (stage timers on)" : "");
+  }
+  const double peak = ReadStatusMiB("VmHWM");
+  nlohmann::json row = {{"views", size.views},     {"height", size.height},          {"width", size.width},
+                        {"iterations", iters},     {"repeats", f.repeats},           {"reference_paths", f.reference},
+                        {"total_s", Median(wall.total)}, {"total_runs_s", wall.total}, {"peak_rss_mib", peak}};
+  row.update(wall.Medians("_s"));
+  char line[512];
+  if (cuda) {
+    std::snprintf(line, sizeof(line), "| %dx%dx%d | %d | %.4f | %.4f | %.4f | %.4f | %.5f | %.4f | %.0f | %.0f | %.0f |\n",
+                  size.views, size.height, size.width, iters, Median(wall.total), Median(wall.features),
+                  Median(wall.cost), Median(wall.reg), Median(wall.iteration), Median(wall.upsample),
+                  gpu_peak.allocated_mib, gpu_peak.reserved_mib, peak);
+    *table << line;
+    row["device"] = f.device_name;
+    row["stage_times_synchronised"] = false;
+    row["peak_gpu_allocated_mib"] = gpu_peak.allocated_mib;
+    row["peak_gpu_reserved_mib"] = gpu_peak.reserved_mib;
+    row["cuda"] = CudaSettings();
+    return row;
+  }
+  std::snprintf(line, sizeof(line), "| %dx%dx%d | %d | %.2f | %.2f | %.2f | %.2f | %.3f | %.2f | %.0f |\n", size.views,
+                size.height, size.width, iters, Median(wall.total), Median(wall.features), Median(wall.cost),
+                Median(wall.reg), Median(wall.iteration), Median(wall.upsample), peak);
+  *table << line;
+  std::snprintf(line, sizeof(line), "| (CPU s, all threads) | | %.2f | %.2f | %.2f | %.2f | %.3f | %.2f | |\n",
+                Median(cpu.total), Median(cpu.features), Median(cpu.cost), Median(cpu.reg), Median(cpu.iteration),
+                Median(cpu.upsample));
+  *table << line;
+  nlohmann::json cpu_s = cpu.Medians("");
+  cpu_s["total"] = Median(cpu.total);
+  row["threads"] = num_threads;
+  row["winograd"] = !f.reference && !f.no_winograd && core::WinogradAvailable();
+  row["caching_allocator"] = !f.system_allocator;
+  row["cpu_s"] = cpu_s;
+  return row;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"IGEV-MVS benchmark: median time per stage and peak memory"};
   std::string sizes_text = "5x512x640,5x1152x1600";
-  int iters = 32, repeats = 3, warmup = 1, threads = 0;
-  std::string weights, json_path;
-  bool reference = false, system_allocator = false;
+  int iters = 32;
+  NetworkBenchFlags f;
   app.add_option("--sizes", sizes_text, "Comma-separated VxHxW inputs (views x height x width)");
   app.add_option("--iters", iters, "GRU iterations")->check(CLI::Range(1, 1000));
-  app.add_option("--repeats", repeats, "Timed runs per size (median reported)")->check(CLI::Range(1, 100));
-  app.add_option("--warmup", warmup, "Untimed runs per size first (oneDNN primitive creation)")->check(CLI::Range(0, 10));
-  app.add_option("--threads", threads, "CPU threads (0: all cores)");
-  app.add_option("--weights", weights, "Checkpoint to load (default: seeded random weights; speed is the same)");
-  app.add_flag("--reference", reference, "Python-like paths: NCHW, grid_sample warping, unfused GRU");
-  bool no_winograd = false;
-  app.add_flag("--no-winograd", no_winograd, "Direct convolutions in the update block (LibTorch's), not oneDNN's Winograd kernel");
-  app.add_flag("--system-allocator", system_allocator, "Keep LibTorch's default CPU allocator (no block caching)");
-  app.add_option("--json", json_path, "Also write the results as JSON here");
-  std::string case_path;
-  int adaptive_min = 4;
-  double adaptive = 0.0;
-  bool bf16 = false;
-  app.add_option("--case", case_path, "Inputs from a fixture case file (imgs, proj_level_2, depth_min, depth_max)");
-  app.add_flag("--bf16", bf16, "Compare bfloat16 inference (IGEVMVSOptions.bf16) with float32");
-  app.add_option("--adaptive", adaptive,
-                 "Compare adaptive iterations (stop when the mean |update| < T depth samples) with the full count")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--adaptive-min", adaptive_min, "--adaptive: iterations always run")->check(CLI::Range(1, 1000));
-  std::string device_name = "cpu";
-  bool no_tf32 = false, cudnn_benchmark = false;
-  app.add_option("--device", device_name, "cpu, cuda or cuda:N (a CUDA LibTorch; synchronised timing, peak GPU memory)");
-  app.add_flag("--no-tf32", no_tf32, "CUDA: no TF32 in cuDNN convolutions and cuBLAS matmuls (LibTorch's default allows it in cuDNN)");
-  app.add_flag("--cudnn-benchmark", cudnn_benchmark, "CUDA: let cuDNN time its algorithms per shape (cudnn.benchmark)");
+  AddNetworkBenchFlags(
+      &app,
+      {"Timed runs per size (median reported)", "Python-like paths: NCHW, grid_sample warping, unfused GRU",
+       "Keep LibTorch's default CPU allocator (no block caching)",
+       "Inputs from a fixture case file (imgs, proj_level_2, depth_min, depth_max)",
+       "Compare bfloat16 inference (IGEVMVSOptions.bf16) with float32",
+       "Compare adaptive iterations (stop when the mean |update| < T depth samples) with the full count"},
+      &f);
   CLI11_PARSE(app, argc, argv);
   return igev::apps::RunReportingErrors("igev_bench_mvs", [&] {
     const std::vector<Size> sizes = ParseSizes(sizes_text);
-    const torch::Device device(core::CheckDeviceName(device_name));
+    const torch::Device device(core::CheckDeviceName(f.device_name));
     const bool cuda = device.is_cuda();
-    if (cuda) {
-      if (no_tf32) {
-        at::globalContext().setAllowTF32CuDNN(false);
-        at::globalContext().setAllowTF32CuBLAS(false);
-      }
-      at::globalContext().setBenchmarkCuDNN(cudnn_benchmark);
-    }
-    const int num_threads = core::SetNumThreads(threads);
-    nlohmann::json report = nlohmann::json::array();
-    if (!system_allocator) core::EnableCachingCpuAllocator();
-    torch::manual_seed(0);
+    const int num_threads = SetUpNetworkBench(f, device);
     mvs::IGEVMVSOptions options;
     options.iterations = iters;
-    if (no_winograd) options.winograd = false;
-    if (reference) {
+    if (f.no_winograd) options.winograd = false;
+    if (f.reference) {
       options.channels_last = false;
       options.fused_gru = false;
       options.winograd = false;
       options.cost_volume = mvs::CostVolumeMode::kReference;
     }
     mvs::IGEVMVS net(options);
-    if (!weights.empty()) core::LoadStateDictStrict(*net, core::LoadCheckpoint(weights, "module."), weights);
+    if (!f.weights.empty()) core::LoadStateDictStrict(*net, core::LoadCheckpoint(f.weights, "module."), f.weights);
     net->eval();
     net->set_timing(true);
-    // The mode's network (built outside InferenceMode: the fused GRU tracks parameter versions).
+    // The mode's network, with the same weights (built outside InferenceMode: the fused GRU tracks
+    // parameter versions).
     mvs::IGEVMVS mode_net{nullptr};
-    if (bf16 || adaptive > 0) {
+    if (f.CompareMode()) {
       mvs::IGEVMVSOptions mode_options = options;
-      mode_options.bf16 = bf16;
-      mode_options.adaptive_threshold = adaptive;
-      mode_options.adaptive_min_iterations = adaptive_min;
+      mode_options.bf16 = f.bf16;
+      mode_options.adaptive_threshold = f.adaptive;
+      mode_options.adaptive_min_iterations = f.adaptive_min;
       mode_net = mvs::IGEVMVS(mode_options);
-      {
-        torch::NoGradGuard no_grad;
-        const auto src = net->named_parameters(), src_b = net->named_buffers();
-        for (auto& p : mode_net->named_parameters()) p.value().copy_(src[p.key()]);
-        for (auto& b : mode_net->named_buffers()) b.value().copy_(src_b[b.key()]);
-      }
+      CopyWeights(net, mode_net);
     }
     if (cuda) {
       net->to(device);
@@ -293,86 +361,20 @@ int main(int argc, char** argv) {
     torch::InferenceMode inference;
     // Built after the network so that the random images are those of earlier versions (same seed).
     std::vector<Input> inputs;
-    if (!case_path.empty()) {
-      inputs.push_back(CaseInput(case_path));
+    if (!f.case_path.empty()) {
+      inputs.push_back(CaseInput(f.case_path));
     } else {
       for (const Size& size : sizes) inputs.push_back(SyntheticInput(size));
     }
-    if (bf16 || adaptive > 0) {
-      // The mode's network: the same options and the same weights (copied: also random ones).
-      mode_net->eval();
-      mode_net->set_timing(true);
-      const std::string mode = std::string(bf16 ? "bf16" : "fp32") +
-                               (adaptive > 0 ? " adaptive " + std::to_string(adaptive) : std::string());
-      LOG_INFO << "bench_mvs: " << (cuda ? device_name + " (" + CudaSettings().dump() + ")" : std::to_string(num_threads) + " threads")
-               << ", mode '" << mode << "' against float32 with " << iters
-               << " iterations, " << (weights.empty() ? "random weights" : "weights " + weights);
-      std::ostringstream table;
-      table << "| input | mode | iters run | mode s | fp32 s | speed-up | depth max | depth mean | index max (samples) | "
-               "index mean (samples) |\n|---|---|---|---|---|---|---|---|---|---|\n";
-      for (const Input& host_in : inputs) {
-        const Input in = OnDevice(host_in, device);
-        std::vector<double> mode_times, ref_times;
-        GpuPeak mode_peak, ref_peak;
-        const mvs::IGEVMVSOutput mode_out =
-            TimeRuns(mode_net, in, warmup, repeats, &mode_times, mode, device, bf16, &mode_peak);
-        const mvs::IGEVMVSOutput ref_out = TimeRuns(net, in, warmup, repeats, &ref_times, "fp32", device, false, &ref_peak);
-        const torch::Tensor dd = (mode_out.depth - ref_out.depth).abs();
-        const double samples = options.num_samples - 1;
-        const torch::Tensor di = (mode_out.index - ref_out.index).abs() * samples;
-        const double depth_max = dd.max().item<double>(), depth_mean = dd.mean().item<double>();
-        const double index_max = di.max().item<double>(), index_mean = di.mean().item<double>();
-        char line[512];
-        std::snprintf(line, sizeof(line),
-                      cuda ? "| %s | %s | %d/%d | %.4f | %.4f | %.2f | %.4g | %.4g | %.4g | %.4g |\n"
-                           : "| %s | %s | %d/%d | %.2f | %.2f | %.2f | %.4g | %.4g | %.4g | %.4g |\n",
-                      in.name.c_str(), mode.c_str(), mode_out.iterations_run, iters, Median(mode_times),
-                      Median(ref_times), Median(ref_times) / Median(mode_times), depth_max, depth_mean, index_max,
-                      index_mean);
-        table << line;
-        LOG_INFO << in.name << ": mode runs " << nlohmann::json(mode_times).dump() << " s, fp32 runs "
-                 << nlohmann::json(ref_times).dump() << " s, last mean update " << mode_out.last_mean_update
-                 << " samples";
-        report.push_back({{"input", in.name},
-                          {"mode", mode},
-                          {"bf16", bf16},
-                          {"adaptive_threshold", adaptive},
-                          {"adaptive_min_iterations", adaptive_min},
-                          {"iterations", iters},
-                          {"iterations_run", mode_out.iterations_run},
-                          {"threads", num_threads},
-                          {"mode_s", Median(mode_times)},
-                          {"mode_runs_s", mode_times},
-                          {"fp32_s", Median(ref_times)},
-                          {"fp32_runs_s", ref_times},
-                          {"depth_max_abs_diff", depth_max},
-                          {"depth_mean_abs_diff", depth_mean},
-                          {"index_max_abs_diff_samples", index_max},
-                          {"index_mean_abs_diff_samples", index_mean},
-                          {"weights", weights.empty() ? "random" : weights}});
-        if (cuda) {
-          nlohmann::json& row = report.back();
-          row["device"] = device_name;
-          row["bf16_path"] = bf16 ? "cuda_autocast_whole_forward" : "none";
-          row["mode_peak_gpu_allocated_mib"] = mode_peak.allocated_mib;
-          row["mode_peak_gpu_reserved_mib"] = mode_peak.reserved_mib;
-          row["fp32_peak_gpu_allocated_mib"] = ref_peak.allocated_mib;
-          row["fp32_peak_gpu_reserved_mib"] = ref_peak.reserved_mib;
-          row["cuda"] = CudaSettings();
-          LOG_INFO << in.name << ": peak GPU memory allocated/reserved MiB: mode " << mode_peak.allocated_mib << "/"
-                   << mode_peak.reserved_mib << ", fp32 " << ref_peak.allocated_mib << "/" << ref_peak.reserved_mib;
-        }
-      }
-      std::cout << table.str() << std::flush;
-      if (!json_path.empty()) {
-        WriteFileAtomically(json_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; }, /*binary=*/false);
-      }
+    if (f.CompareMode()) {
+      CompareMode(f, net, mode_net, inputs, device, num_threads, iters, options.num_samples);
       return EXIT_SUCCESS;
     }
-    LOG_INFO << "bench_mvs: " << num_threads << " threads, " << (reference ? "reference" : "optimised")
-             << " paths, " << (system_allocator ? "system" : "caching") << " CPU allocator, oneDNN " << (at::hasMKLDNN() ? "available" : "absent");
+    LOG_INFO << "bench_mvs: " << num_threads << " threads, " << (f.reference ? "reference" : "optimised") << " paths, "
+             << (f.system_allocator ? "system" : "caching") << " CPU allocator, oneDNN "
+             << (at::hasMKLDNN() ? "available" : "absent");
     if (cuda) {
-      LOG_INFO << "bench_mvs: on " << device_name << ", " << CudaSettings().dump();
+      LOG_INFO << "bench_mvs: on " << f.device_name << ", " << CudaSettings().dump();
     }
     std::ostringstream table;
     if (cuda) {
@@ -383,129 +385,16 @@ int main(int argc, char** argv) {
       table << "| views x H x W | iters | total s | features | cost volume | regularisation | GRU iteration | "
                "upsampling | peak RSS MiB |\n|---|---|---|---|---|---|---|---|---|\n";
     }
+    nlohmann::json report = nlohmann::json::array();
     for (const Input& host_in : inputs) {
-      const Input in = OnDevice(host_in, device);
-      const torch::Tensor& images = in.images;
-      const torch::Tensor& proj = in.proj;
-      const torch::Tensor& depth_min = in.depth_min;
-      const torch::Tensor& depth_max = in.depth_max;
-      const Size size{static_cast<int>(images.size(1)), static_cast<int>(images.size(3)), static_cast<int>(images.size(4))};
-      net->set_iterations(1);
-      for (int i = 0; i < warmup; ++i) net->forward(images, proj, depth_min, depth_max);
-      net->set_iterations(iters);
-      ResetPeakRss();
-      std::vector<double> total, features, cost, reg, iteration, upsample, cpu_total, cpu_features, cpu_cost, cpu_reg,
-          cpu_iteration, cpu_upsample;
-      GpuPeak gpu_peak;
-      if (cuda) {
-        // Timed runs: synchronised around each forward, stage timers off.
-        net->set_timing(false);
-        Sync(device);
-        ResetGpuPeak(device);
-        for (int r = 0; r < repeats; ++r) {
-          Sync(device);
-          Timer timer;
-          net->forward(images, proj, depth_min, depth_max);
-          Sync(device);
-          total.push_back(timer.ElapsedSeconds());
-          LOG_INFO << size.views << "x" << size.height << "x" << size.width << " run " << r + 1 << "/" << repeats
-                   << ": " << total.back() << " s (synchronised)";
-        }
-        gpu_peak = ReadGpuPeak(device);
-        net->set_timing(true);
-      }
-      // On CUDA one more run, with the stage timers on, for the (unsynchronised) stage columns.
-      for (int r = 0; r < (cuda ? 1 : repeats); ++r) {
-        net->forward(images, proj, depth_min, depth_max);
-        if (cuda) Sync(device);
-        const mvs::IGEVMVSTimings& t = net->timings();
-        if (!cuda) total.push_back(t.total);
-        features.push_back(t.features);
-        cost.push_back(t.cost_volume);
-        reg.push_back(t.regularisation);
-        iteration.push_back(Median(t.iterations));
-        upsample.push_back(t.upsampling);
-        const mvs::IGEVMVSTimings& c = net->cpu_timings();
-        cpu_total.push_back(c.total);
-        cpu_features.push_back(c.features);
-        cpu_cost.push_back(c.cost_volume);
-        cpu_reg.push_back(c.regularisation);
-        cpu_iteration.push_back(Median(c.iterations));
-        cpu_upsample.push_back(c.upsampling);
-        LOG_INFO << size.views << "x" << size.height << "x" << size.width << " run " << r + 1 << "/" << repeats
-                 << ": " << t.total << " s wall, " << c.total << " s CPU" << (cuda ? " (stage timers on)" : "");
-      }
-      const double peak = ReadStatusMiB("VmHWM");
-      char line[512];
-      if (cuda) {
-        std::snprintf(line, sizeof(line), "| %dx%dx%d | %d | %.4f | %.4f | %.4f | %.4f | %.5f | %.4f | %.0f | %.0f | %.0f |\n",
-                      size.views, size.height, size.width, iters, Median(total), Median(features), Median(cost),
-                      Median(reg), Median(iteration), Median(upsample), gpu_peak.allocated_mib, gpu_peak.reserved_mib,
-                      peak);
-        table << line;
-        report.push_back({{"views", size.views},
-                          {"height", size.height},
-                          {"width", size.width},
-                          {"iterations", iters},
-                          {"repeats", repeats},
-                          {"device", device_name},
-                          {"reference_paths", reference},
-                          {"total_s", Median(total)},
-                          {"total_runs_s", total},
-                          {"stage_times_synchronised", false},
-                          {"features_s", Median(features)},
-                          {"cost_volume_s", Median(cost)},
-                          {"regularisation_s", Median(reg)},
-                          {"gru_iteration_s", Median(iteration)},
-                          {"upsampling_s", Median(upsample)},
-                          {"peak_gpu_allocated_mib", gpu_peak.allocated_mib},
-                          {"peak_gpu_reserved_mib", gpu_peak.reserved_mib},
-                          {"peak_rss_mib", peak},
-                          {"cuda", CudaSettings()}});
-        continue;
-      }
-      std::snprintf(line, sizeof(line), "| %dx%dx%d | %d | %.2f | %.2f | %.2f | %.2f | %.3f | %.2f | %.0f |\n",
-                    size.views, size.height, size.width, iters, Median(total), Median(features), Median(cost),
-                    Median(reg), Median(iteration), Median(upsample), peak);
-      table << line;
-      std::snprintf(line, sizeof(line), "| (CPU s, all threads) | | %.2f | %.2f | %.2f | %.2f | %.3f | %.2f | |\n",
-                    Median(cpu_total), Median(cpu_features), Median(cpu_cost), Median(cpu_reg), Median(cpu_iteration),
-                    Median(cpu_upsample));
-      table << line;
-      report.push_back({{"views", size.views},
-                        {"height", size.height},
-                        {"width", size.width},
-                        {"iterations", iters},
-                        {"repeats", repeats},
-                        {"threads", num_threads},
-                        {"reference_paths", reference},
-                        {"winograd", !reference && !no_winograd && core::WinogradAvailable()},
-                        {"caching_allocator", !system_allocator},
-                        {"total_s", Median(total)},
-                        {"total_runs_s", total},
-                        {"features_s", Median(features)},
-                        {"cost_volume_s", Median(cost)},
-                        {"regularisation_s", Median(reg)},
-                        {"gru_iteration_s", Median(iteration)},
-                        {"upsampling_s", Median(upsample)},
-                        {"peak_rss_mib", peak},
-                        {"cpu_s",
-                         {{"total", Median(cpu_total)},
-                          {"features", Median(cpu_features)},
-                          {"cost_volume", Median(cpu_cost)},
-                          {"regularisation", Median(cpu_reg)},
-                          {"gru_iteration", Median(cpu_iteration)},
-                          {"upsampling", Median(cpu_upsample)}}}});
+      report.push_back(BenchInput(f, net, OnDevice(host_in, device), device, iters, num_threads, &table));
     }
     if (cuda) {
       table << "\n* stage columns: one extra run with the stage timers on; IGEVMVS's stage laps do not synchronise "
                "with the GPU, so they show when each stage was queued, not what it cost. total s: median of "
                "synchronised forwards.\n";
     }
-    std::cout << table.str() << std::flush;
-    if (!json_path.empty()) {
-      WriteFileAtomically(json_path, [&](std::ostream& out) { out << report.dump(2) << "\n"; }, /*binary=*/false);
-    }
+    PrintBenchResults(table.str(), report, f.json_path);
     return EXIT_SUCCESS;
   });
 }
