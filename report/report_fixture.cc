@@ -141,27 +141,21 @@ void WriteMapPng(const std::string& path, int w, int h, double phase) {
   io::WriteImageRgb(path, io::ColorizeMap(map, 0, 3));
 }
 
-}  // namespace
-
-void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, const FixtureOptions& o) {
-  CreateDirs(ws);
-  const std::vector<FixtureCamera> cams = Cameras(o.num_views);
+// The pinhole intrinsics of every fixture view.
+Eigen::Matrix3d FixtureIntrinsics(const FixtureOptions& o) {
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();
   K(0, 0) = K(1, 1) = 0.9 * o.width;
   K(0, 2) = o.width / 2.0;
   K(1, 2) = o.height / 2.0;
+  return K;
+}
+
+// Ray-traces every view: its image, depth and confidence maps, previews and cam file; adds it to
+// the model and its entries to the depth and fusion summaries.
+void WriteFixtureViews(const std::string& ws, const std::vector<FixtureCamera>& cams, const FixtureOptions& o,
+                       io::SparseModel* model, json* depth_views, json* fusion_views) {
+  const Eigen::Matrix3d K = FixtureIntrinsics(o);
   const Eigen::Matrix3d Kinv = K.inverse();
-
-  io::SparseModel model;
-  io::Camera camera;
-  camera.camera_id = 1;
-  camera.model_id = static_cast<int>(io::CameraModelId::kPinhole);
-  camera.width = o.width;
-  camera.height = o.height;
-  camera.params = {K(0, 0), K(1, 1), K(0, 2), K(1, 2)};
-  model.cameras[1] = camera;
-
-  json depth_views = json::array(), fusion_views = json::array();
   for (size_t i = 0; i < cams.size(); ++i) {
     const FixtureCamera& cam = cams[i];
     cv::Mat image(o.height, o.width, CV_8UC3), depth(o.height, o.width, CV_32FC1, cv::Scalar(0)),
@@ -215,18 +209,20 @@ void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, co
     const Eigen::Quaterniond q(cam.R);
     img.qvec = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
     img.tvec = cam.t;
-    model.images[img.image_id] = img;
+    model->images[img.image_id] = img;
 
     const double fraction = static_cast<double>(valid) / (o.width * o.height);
-    depth_views.push_back({{"name", cam.name}, {"status", i == 4 ? "skipped (exists)" : "done"},
+    depth_views->push_back({{"name", cam.name}, {"status", i == 4 ? "skipped (exists)" : "done"},
                            {"seconds", 1.2 + 0.1 * i}, {"iterations_run", 16}, {"depth_min", dmin * 0.8},
                            {"depth_max", dmax * 1.2}, {"valid_fraction", fraction},
                            {"mean_confidence", valid ? conf_sum / valid : 0.0}, {"width", o.width}, {"height", o.height}});
-    fusion_views.push_back({{"id", i}, {"name", cam.name}, {"fused", true}, {"num_sources", 4}, {"width", o.width},
+    fusion_views->push_back({{"id", i}, {"name", cam.name}, {"fused", true}, {"num_sources", 4}, {"width", o.width},
                             {"height", o.height}, {"kept", static_cast<int>(valid * 0.3)}, {"kept_ratio", 0.3 * fraction}});
   }
+}
 
-  // Fused cloud: the floor on a grid and the ball on a Fibonacci lattice, in the scene's colours.
+// The fused cloud: the floor on a grid and the ball on a Fibonacci lattice, in the scene's colours.
+io::PointCloud FixtureFusedCloud(const FixtureOptions& o) {
   io::PointCloud fused;
   const int n = o.floor_points_per_axis;
   for (int iy = 0; iy < n; ++iy) {
@@ -246,9 +242,13 @@ void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, co
     fused.normals.push_back(p.cast<float>());
     fused.colors.push_back(SurfaceColor(p, true));
   }
-  io::WritePointCloudPly(JoinPath(ws, "fused.ply"), fused);
+  return fused;
+}
 
-  // Sparse model: every 40th fused point, tracked in the views that see it unoccluded.
+
+// The sparse model: every 40th fused point, tracked in the views that see it unoccluded.
+void AddSparsePoints(const io::PointCloud& fused, const FixtureOptions& o, io::SparseModel* model) {
+  const Eigen::Matrix3d K = FixtureIntrinsics(o);
   uint64_t next_id = 1;
   for (size_t k = 0; k < fused.size(); k += 40) {
     const Eigen::Vector3d X = fused.points[k].cast<double>();
@@ -258,7 +258,7 @@ void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, co
     point.rgb = Eigen::Matrix<uint8_t, 3, 1>(fused.colors[k][0], fused.colors[k][1], fused.colors[k][2]);
     point.error = 0.35 + 0.2 * std::sin(static_cast<double>(k));
     std::vector<std::pair<io::image_t, Eigen::Vector2d>> seen;
-    for (auto& [id, image] : model.images) {
+    for (auto& [id, image] : model->images) {
       const Eigen::Vector3d pc = image.R() * X + image.tvec;
       if (pc.z() <= 0) continue;
       const Eigen::Vector3d uv = K * (pc / pc.z());
@@ -270,27 +270,29 @@ void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, co
     }
     if (seen.size() < 2) continue;
     for (const auto& [id, uv] : seen) {
-      io::Image& image = model.images[id];
+      io::Image& image = model->images[id];
       io::Point2D p2;
       p2.xy = uv;
       p2.point3D_id = point.point3D_id;
       point.track.push_back({id, static_cast<uint32_t>(image.points2D.size())});
       image.points2D.push_back(p2);
     }
-    model.points3D[point.point3D_id] = point;
+    model->points3D[point.point3D_id] = point;
     ++next_id;
   }
-  CreateDirs(JoinPath(ws, "sparse"));
-  io::WriteSparseModelBinary(JoinPath(ws, "sparse"), model);
+}
 
-  // Summaries and logs as the pipeline writes them.
+
+// The summaries and logs as the pipeline writes them.
+void WriteFixtureSummaries(const std::string& ws, size_t num_views, size_t num_points, size_t num_sparse_points,
+                           const json& depth_views, const json& fusion_views) {
   const json depth_summary = {{"weights", "data/models/igev_mvs.ckpt"}, {"iterations", 16}, {"num_views", 5},
                               {"device", "cpu"}, {"bf16", false}, {"adaptive_threshold", 0.0}, {"threads", 2},
                               {"views", depth_views}};
   WriteText(JoinPath(ws, "depth_summary.json"), depth_summary.dump(2) + "\n");
   const json fusion_summary = {{"mode", "dynamic"}, {"dynamic_search", true}, {"log_scale", -0.5},
                                {"options", {{"min_confidence", 0.9}, {"min_texture", 1.0}, {"max_source_views", 10}}},
-                               {"num_points", fused.size()}, {"num_reference_views", cams.size()},
+                               {"num_points", num_points}, {"num_reference_views", num_views},
                                {"mean_kept_ratio", 0.25}, {"seconds", 3.4}, {"passes", 2}, {"views", fusion_views}};
   WriteText(JoinPath(ws, "fusion_summary.json"), fusion_summary.dump(2) + "\n");
   WriteText(JoinPath(ws, "logs/colmap_feature_extractor.log"),
@@ -304,16 +306,19 @@ void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, co
             json({{"chosen", JoinPath(ws, "sparse_distorted/attempt_2/0")},
                   {"rule", "most registered images, then most 3-D points, then lowest mean reprojection error"},
                   {"candidates", {{{"path", JoinPath(ws, "sparse_distorted/attempt_1/0")}, {"attempt", 1},
-                                   {"registered_images", cams.size() - 1}, {"points", model.points3D.size() - 20},
+                                   {"registered_images", num_views - 1}, {"points", num_sparse_points - 20},
                                    {"mean_reprojection_error_px", 0.52}, {"mean_track_length", 3.1}},
                                   {{"path", JoinPath(ws, "sparse_distorted/attempt_2/0")}, {"attempt", 2},
-                                   {"registered_images", cams.size()}, {"points", model.points3D.size()},
+                                   {"registered_images", num_views}, {"points", num_sparse_points},
                                    {"mean_reprojection_error_px", 0.48}, {"mean_track_length", 3.3}}}}})
                     .dump(2));
   RecordRunTimes(ws, {{"COLMAP sparse reconstruction", 9.8}, {"IGEV-MVS depth maps", 7.9}, {"fusion", 3.6},
                       {"Poisson mesh", 2.1}});
 
-  // Mesh: a UV sphere (the ball) and the floor as two triangles, with vertex colours.
+}
+
+// The mesh: a UV sphere (the ball) and the floor as two triangles, with vertex colours.
+io::TriangleMesh FixtureMesh() {
   io::TriangleMesh mesh;
   const int rings = 12, segments = 24;
   for (int r = 0; r <= rings; ++r) {
@@ -338,11 +343,14 @@ void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, co
   }
   mesh.triangles.push_back(Eigen::Vector3i(base, base + 1, base + 2));
   mesh.triangles.push_back(Eigen::Vector3i(base, base + 2, base + 3));
-  io::WriteTriangleMeshPly(JoinPath(ws, "meshed-poisson.ply"), mesh);
+  return mesh;
+}
 
-  // The aligned folder: a Sim(3) into a "reference" frame, the cloud there coloured by a made-up
-  // distance to the truth, and the tables.
-  if (aligned.empty()) return;
+
+// The aligned folder: a Sim(3) into a "reference" frame, the cloud there coloured by a made-up
+// distance to the truth, and the tables.
+void WriteFixtureAligned(const std::string& ws, const std::string& aligned, const std::vector<FixtureCamera>& cams,
+                         const io::PointCloud& fused) {
   CreateDirs(aligned);
   const double scale = 2.0;
   const Eigen::Matrix3d Rz = Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -384,6 +392,32 @@ void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, co
                                            {{"threshold", 0.02}, {"precision", 0.83}, {"recall", 0.74}, {"fscore", 0.782}},
                                            {{"threshold", 0.05}, {"precision", 0.95}, {"recall", 0.9}, {"fscore", 0.924}}}}};
   WriteText(JoinPath(aligned, "cloud_eval.json"), cloud_eval.dump(2) + "\n");
+}
+
+}  // namespace
+
+void WriteFixtureWorkspace(const std::string& ws, const std::string& aligned, const FixtureOptions& o) {
+  CreateDirs(ws);
+  const std::vector<FixtureCamera> cams = Cameras(o.num_views);
+  const Eigen::Matrix3d K = FixtureIntrinsics(o);
+  io::SparseModel model;
+  io::Camera camera;
+  camera.camera_id = 1;
+  camera.model_id = static_cast<int>(io::CameraModelId::kPinhole);
+  camera.width = o.width;
+  camera.height = o.height;
+  camera.params = {K(0, 0), K(1, 1), K(0, 2), K(1, 2)};
+  model.cameras[1] = camera;
+  json depth_views = json::array(), fusion_views = json::array();
+  WriteFixtureViews(ws, cams, o, &model, &depth_views, &fusion_views);
+  const io::PointCloud fused = FixtureFusedCloud(o);
+  io::WritePointCloudPly(JoinPath(ws, "fused.ply"), fused);
+  AddSparsePoints(fused, o, &model);
+  CreateDirs(JoinPath(ws, "sparse"));
+  io::WriteSparseModelBinary(JoinPath(ws, "sparse"), model);
+  WriteFixtureSummaries(ws, cams.size(), fused.size(), model.points3D.size(), depth_views, fusion_views);
+  io::WriteTriangleMeshPly(JoinPath(ws, "meshed-poisson.ply"), FixtureMesh());
+  if (!aligned.empty()) WriteFixtureAligned(ws, aligned, cams, fused);
 }
 
 void WriteFixtureStereoEval(const std::string& dir) {
