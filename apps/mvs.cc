@@ -143,11 +143,9 @@ fusion::FusionOptions ResolveFusionOptions(const FusionFlags& flags, bool colmap
   return fusion_options;
 }
 
-}  // namespace
 
-int main(int argc, char** argv) {
-  CLI::App app{"IGEV-MVS multi-view depth estimation and the reconstruction pipeline"};
-  app.require_subcommand(1);
+// Everything the command line sets, for all four subcommands.
+struct CommandLine {
   Inputs in;
   mvs::SceneOptions scene_options;
   mvs::DepthEstimatorOptions depth_options;
@@ -159,127 +157,156 @@ int main(int argc, char** argv) {
   bool no_mesh = false;
   std::string stop_after;
   report::WorkspaceReportOptions report_options;
+};
 
-  CLI::App* depth = app.add_subcommand("depth", "Depth maps for every view of a COLMAP workspace or a DTU scan");
-  auto* ws_opt = depth->add_option("--workspace", in.workspace, "COLMAP workspace: images/ + sparse/ (undistorted)");
-  depth->add_option("--dtu", in.dtu, "DTU-layout scan: images/, cams/ or cams_1/, pair.txt")->excludes(ws_opt);
-  depth->add_option("--out", in.out, "Output folder (default: the workspace, or <scan>/igev)");
-  AddSceneOptions(depth, scene_options);
-  AddDepthOptions(depth, depth_options);
+CLI::App* AddDepthCommand(CLI::App* app, CommandLine* c) {
+  CLI::App* depth = app->add_subcommand("depth", "Depth maps for every view of a COLMAP workspace or a DTU scan");
+  auto* ws_opt = depth->add_option("--workspace", c->in.workspace, "COLMAP workspace: images/ + sparse/ (undistorted)");
+  depth->add_option("--dtu", c->in.dtu, "DTU-layout scan: images/, cams/ or cams_1/, pair.txt")->excludes(ws_opt);
+  depth->add_option("--out", c->in.out, "Output folder (default: the workspace, or <scan>/igev)");
+  AddSceneOptions(depth, c->scene_options);
+  AddDepthOptions(depth, c->depth_options);
 
-  CLI::App* fuse = app.add_subcommand("fuse", "Fuse the depth maps written by `depth` into fused.ply");
-  auto* ws_opt2 = fuse->add_option("--workspace", in.workspace, "COLMAP workspace");
-  fuse->add_option("--dtu", in.dtu, "DTU-layout scan")->excludes(ws_opt2);
-  fuse->add_option("--out", in.out, "Folder of the depth outputs (default as for `depth`)");
-  AddSceneOptions(fuse, scene_options);
-  AddFusionOptions(fuse, fusion_flags, fusion_options);
-  fuse->add_option("--threads", fusion_options.num_threads, "Fusion threads per process (0: all cores)")
+  return depth;
+}
+
+CLI::App* AddFuseCommand(CLI::App* app, CommandLine* c) {
+  CLI::App* fuse = app->add_subcommand("fuse", "Fuse the depth maps written by `depth` into fused.ply");
+  auto* ws_opt2 = fuse->add_option("--workspace", c->in.workspace, "COLMAP workspace");
+  fuse->add_option("--dtu", c->in.dtu, "DTU-layout scan")->excludes(ws_opt2);
+  fuse->add_option("--out", c->in.out, "Folder of the depth outputs (default as for `depth`)");
+  AddSceneOptions(fuse, c->scene_options);
+  AddFusionOptions(fuse, c->fusion_flags, c->fusion_options);
+  fuse->add_option("--threads", c->fusion_options.num_threads, "Fusion threads per process (0: all cores)")
       ->check(CLI::NonNegativeNumber);
 
-  CLI::App* run = app.add_subcommand("run", "Whole job: images -> COLMAP -> depth -> fusion -> mesh");
-  run->add_option("--images", images_dir, "Folder of input images (not <workspace>/images)")->required();
-  run->add_option("--workspace", in.workspace, "Workspace to create/resume")->required();
-  run->add_option("--matcher", colmap_options.matcher,
+  return fuse;
+}
+
+CLI::App* AddRunCommand(CLI::App* app, CommandLine* c) {
+  CLI::App* run = app->add_subcommand("run", "Whole job: images -> COLMAP -> depth -> fusion -> mesh");
+  run->add_option("--images", c->images_dir, "Folder of input images (not <workspace>/images)")->required();
+  run->add_option("--workspace", c->in.workspace, "Workspace to create/resume")->required();
+  run->add_option("--matcher", c->colmap_options.matcher,
                   "auto (exhaustive, vocab_tree from --large-scene images) | exhaustive | sequential | vocab_tree")
       ->check(CLI::IsMember({"auto", "exhaustive", "sequential", "vocab_tree"}));
-  run->add_option("--mapper", colmap_options.mapper,
+  run->add_option("--mapper", c->colmap_options.mapper,
                   "auto (incremental, hierarchical from --large-scene images) | incremental | hierarchical")
       ->check(CLI::IsMember({"auto", "incremental", "hierarchical"}));
-  run->add_option("--large-scene", colmap_options.large_scene_images,
+  run->add_option("--large-scene", c->colmap_options.large_scene_images,
                   "image count from which --matcher/--mapper auto choose vocab_tree / hierarchical")
       ->check(CLI::PositiveNumber);
-  run->add_option("--camera-model", colmap_options.camera_model, "COLMAP camera model for the images");
-  run->add_option("--sift-max-image-size", colmap_options.sift_max_image_size, "SIFT extraction image size");
-  run->add_option("--sfm-attempts", colmap_options.sfm_attempts,
+  run->add_option("--camera-model", c->colmap_options.camera_model, "COLMAP camera model for the images");
+  run->add_option("--sift-max-image-size", c->colmap_options.sift_max_image_size, "SIFT extraction image size");
+  run->add_option("--sfm-attempts", c->colmap_options.sfm_attempts,
                   "COLMAP matching + mapping runs; the model with the most registered images, then the most "
                   "3-D points, is kept (COLMAP's matches differ from run to run)")
       ->check(CLI::Range(1, 20));
-  run->add_flag("--no-mesh", no_mesh, "Stop after fusion");
-  run->add_option("--stop-after", stop_after,
+  run->add_flag("--no-mesh", c->no_mesh, "Stop after fusion");
+  run->add_option("--stop-after", c->stop_after,
                   "sparse | depth: stop after that stage (e.g. COLMAP here, then `mpirun ... igev_mvs depth` and "
                   "`fuse` on a cluster)")
       ->check(CLI::IsMember({"sparse", "depth"}));
-  run->add_option("--mesh-depth", mesh_options.depth, "Poisson octree depth");
-  run->add_option("--mesh-tile-points", mesh_options.tile_points,
+  run->add_option("--mesh-depth", c->mesh_options.depth, "Poisson octree depth");
+  run->add_option("--mesh-tile-points", c->mesh_options.tile_points,
                   "mesh in tiles of at most this many points (0: one Poisson solve); for large scenes");
-  run->add_option("--mesh-trim", mesh_options.density_quantile, "Poisson density trimming quantile");
-  AddSceneOptions(run, scene_options);
-  AddDepthOptions(run, depth_options);
-  AddFusionOptions(run, fusion_flags, fusion_options);
-  report::AddWorkspaceReportFlags(run, &report_options, /*with_aligned=*/false);
+  run->add_option("--mesh-trim", c->mesh_options.density_quantile, "Poisson density trimming quantile");
+  AddSceneOptions(run, c->scene_options);
+  AddDepthOptions(run, c->depth_options);
+  AddFusionOptions(run, c->fusion_flags, c->fusion_options);
+  report::AddWorkspaceReportFlags(run, &c->report_options, /*with_aligned=*/false);
 
-  CLI::App* report_cmd = app.add_subcommand(
+  return run;
+}
+
+CLI::App* AddReportCommand(CLI::App* app, CommandLine* c) {
+  CLI::App* report_cmd = app->add_subcommand(
       "report", "Write WS/report.html (3-D view, gallery, figures) for an existing workspace; `run` writes it too");
-  report_cmd->add_option("--workspace", in.workspace, "Workspace of `igev_mvs run`")->required();
-  report::AddWorkspaceReportFlags(report_cmd, &report_options);
+  report_cmd->add_option("--workspace", c->in.workspace, "Workspace of `igev_mvs run`")->required();
+  report::AddWorkspaceReportFlags(report_cmd, &c->report_options);
 
+  return report_cmd;
+}
+
+// `igev_mvs run`: the whole job (mvs::RunReconstruction), then the report.
+int RunWholeJob(CommandLine& c) {
+  if (cluster::World().size() > 1) {
+    throw Error("`igev_mvs run` runs in one process (COLMAP's steps are not split over ranks): run it with "
+                "--stop-after sparse, then `mpirun -n N igev_mvs depth --workspace WS` and `... fuse`");
+  }
+  Timer total;
+  ResolveWeights(c.depth_options);
+  mvs::ReconstructionOptions job;
+  job.images_dir = c.images_dir;
+  job.workspace = c.in.workspace;
+  job.colmap = c.colmap_options;
+  job.scene = c.scene_options;
+  job.depth = c.depth_options;
+  job.fusion = ResolveFusionOptions(c.fusion_flags, /*colmap_workspace=*/true, c.fusion_options);
+  job.mesh = c.mesh_options;
+  job.mesh_enabled = !c.no_mesh;
+  job.stop_after = c.stop_after;
+  const mvs::ReconstructionResult result = mvs::RunReconstruction(job);
+  if (!c.stop_after.empty()) {
+    report::RecordRunTimes(c.in.workspace, result.stage_times);
+    return EXIT_SUCCESS;
+  }
+  // The report is a view of the outputs: failing to write it loses nothing else, so it warns.
+  std::string report_path;
+  try {
+    report::RecordRunTimes(c.in.workspace, result.stage_times);
+    c.report_options.workspace = c.in.workspace;
+    report_path = report::WriteWorkspaceReport(c.report_options).html_path;
+  } catch (const Error& e) {
+    LOG_WARNING << "no report.html: " << e.what();
+  }
+  LOG_INFO << "Done in " << FormatDuration(total.ElapsedSeconds()) << ". Outputs in " << c.in.workspace << ":";
+  LOG_INFO << "  sparse/ (COLMAP model), depth_maps/, confidence_maps/, previews/, stereo/ (COLMAP format)";
+  LOG_INFO << "  fused.ply" << (c.no_mesh ? "" : ", meshed-poisson.ply, meshed-poisson.obj")
+           << ", depth_summary.json, fusion_summary.json";
+  if (!report_path.empty()) {
+    LOG_INFO << "  report.html: open it in a browser (" << report_path << ")";
+  }
+  return EXIT_SUCCESS;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"IGEV-MVS multi-view depth estimation and the reconstruction pipeline"};
+  app.require_subcommand(1);
+  CommandLine c;
+  CLI::App* depth = AddDepthCommand(&app, &c);
+  CLI::App* fuse = AddFuseCommand(&app, &c);
+  CLI::App* run = AddRunCommand(&app, &c);
+  CLI::App* report_cmd = AddReportCommand(&app, &c);
   CLI11_PARSE(app, argc, argv);
   const int code = igev::apps::RunReportingErrors("igev_mvs", [&] {
     if (depth->parsed() || fuse->parsed()) {
-      if (in.workspace.empty() && in.dtu.empty()) throw Error("give --workspace or --dtu");
+      if (c.in.workspace.empty() && c.in.dtu.empty()) throw Error("give --workspace or --dtu");
     }
     if (depth->parsed()) {
-      ResolveWeights(depth_options);
-      const mvs::MvsScene scene = LoadScene(in, scene_options);
+      ResolveWeights(c.depth_options);
+      const mvs::MvsScene scene = LoadScene(c.in, c.scene_options);
       LOG_INFO << scene.views.size() << " views, " << scene.problems.size() << " with sources and a depth range";
-      const auto results = mvs::RunDepthEstimationOnAllRanks(scene, OutDir(in), depth_options, cluster::World());
+      const auto results = mvs::RunDepthEstimationOnAllRanks(scene, OutDir(c.in), c.depth_options, cluster::World());
       return mvs::LogDepthResults(results) == static_cast<int>(results.size()) && !results.empty() ? EXIT_FAILURE
                                                                                                  : EXIT_SUCCESS;
     }
     if (fuse->parsed()) {
-      const mvs::MvsScene scene = LoadScene(in, scene_options);
+      const mvs::MvsScene scene = LoadScene(c.in, c.scene_options);
       // Under mpirun the reference views are split over the ranks (fusion.h); rank 0 writes the files.
-      mvs::FuseDepthOutputs(scene, OutDir(in), ResolveFusionOptions(fusion_flags, in.dtu.empty(), fusion_options),
-                            &cluster::World());
+      mvs::FuseDepthOutputs(scene, OutDir(c.in),
+                            ResolveFusionOptions(c.fusion_flags, c.in.dtu.empty(), c.fusion_options), &cluster::World());
       return EXIT_SUCCESS;
     }
     if (report_cmd->parsed()) {
-      report_options.workspace = in.workspace;
-      const report::ReportResult r = report::WriteWorkspaceReport(report_options);
+      c.report_options.workspace = c.in.workspace;
+      const report::ReportResult r = report::WriteWorkspaceReport(c.report_options);
       LOG_INFO << "Open " << r.html_path << " in a browser (" << report::FormatBytes(r.total_bytes) << ")";
       return EXIT_SUCCESS;
     }
-    if (run->parsed()) {
-      if (cluster::World().size() > 1) {
-        throw Error("`igev_mvs run` runs in one process (COLMAP's steps are not split over ranks): run it with "
-                    "--stop-after sparse, then `mpirun -n N igev_mvs depth --workspace WS` and `... fuse`");
-      }
-      Timer total;
-      ResolveWeights(depth_options);
-      mvs::ReconstructionOptions job;
-      job.images_dir = images_dir;
-      job.workspace = in.workspace;
-      job.colmap = colmap_options;
-      job.scene = scene_options;
-      job.depth = depth_options;
-      job.fusion = ResolveFusionOptions(fusion_flags, /*colmap_workspace=*/true, fusion_options);
-      job.mesh = mesh_options;
-      job.mesh_enabled = !no_mesh;
-      job.stop_after = stop_after;
-      const mvs::ReconstructionResult result = mvs::RunReconstruction(job);
-      if (!stop_after.empty()) {
-        report::RecordRunTimes(in.workspace, result.stage_times);
-        return EXIT_SUCCESS;
-      }
-      // The report is a view of the outputs: failing to write it loses nothing else, so it warns.
-      std::string report_path;
-      try {
-        report::RecordRunTimes(in.workspace, result.stage_times);
-        report_options.workspace = in.workspace;
-        report_path = report::WriteWorkspaceReport(report_options).html_path;
-      } catch (const Error& e) {
-        LOG_WARNING << "no report.html: " << e.what();
-      }
-      LOG_INFO << "Done in " << FormatDuration(total.ElapsedSeconds()) << ". Outputs in " << in.workspace << ":";
-      LOG_INFO << "  sparse/ (COLMAP model), depth_maps/, confidence_maps/, previews/, stereo/ (COLMAP format)";
-      LOG_INFO << "  fused.ply" << (no_mesh ? "" : ", meshed-poisson.ply, meshed-poisson.obj")
-               << ", depth_summary.json, fusion_summary.json";
-      if (!report_path.empty()) {
-        LOG_INFO << "  report.html: open it in a browser (" << report_path << ")";
-      }
-      return EXIT_SUCCESS;
-    }
-    return EXIT_SUCCESS;
+    return run->parsed() ? RunWholeJob(c) : EXIT_SUCCESS;
   });
   // A rank that stops early would leave the others waiting in a collective: end the whole job.
   if (code != EXIT_SUCCESS && cluster::World().size() > 1) cluster::World().Abort(code);

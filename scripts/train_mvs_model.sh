@@ -10,8 +10,8 @@
 #   STAGE=2 scripts/train_mvs_model.sh W     # 1,200 steps from stage 1, 5 views
 #   STAGE=3 THREADS=1 scripts/train_mvs_model.sh W   # 700 steps from stage 2, rows of cameras, stereo layers
 #   STAGE=4 scripts/train_mvs_model.sh W     # 1,500 steps from stage 3, more photographs, more rows
-#   STAGE=5 scripts/train_mvs_model.sh W     # 1,500 steps from stage 4 on 300 new scans, photographs only
-#   build/bin/igev_train export --in W/run_stage5/checkpoints/step_0001500.ckpt --out data/models/igev_mvs.ckpt --fp16
+#   STAGE=5 scripts/train_mvs_model.sh W     # 1,000 steps from stage 4 on 300 new scans, photographs only
+#   build/bin/igev_train export --in W/run_stage5/checkpoints/step_0001000.ckpt --out data/models/igev_mvs.ckpt --fp16
 # Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5),
 # STAGE=3 stage 2's (commit 85c6cd7), STAGE=4 stage 3's (commit ced4094) and STAGE=5 stage 4's (commit d761942).
 # Stage 1 ran before this script existed and its render seed was not recorded: STAGE=1 renders
@@ -31,7 +31,7 @@
 # (seed 12347); the model card also evaluates on 4 open ones (seed 12345). None is trained on.
 #
 # Environment: STAGE (1-5, default 5), STEPS (total steps, the one-cycle spans STEPS + 100;
-# default 2000, 1200, 700, 1500 and 1500), INIT (start from these weights with a fresh optimiser; default in
+# default 2000, 1200, 700, 1500 and 1000), INIT (start from these weights with a fresh optimiser; default in
 # stages 2 and 3: the file the stage before shipped, see above; ignored once the run has a checkpoint),
 # SEED (training seed, default 666, 2027, 2052, 2061 and 2071), THREADS (default 1; the shipped stage 3 ran with 2;
 # see train_stereo_model.sh on threads and nice), BIN (default build/bin).
@@ -54,7 +54,7 @@ case "$STAGE" in
      scans=(--num-scenes 200 --seed 2050 --min-walls 3 --linear-rigs 0.6); train_set=mvs_rows ;;
   4) STEPS=${STEPS:-1500}; SEED=${SEED:-2061}; views=5
      scans=(--num-scenes 200 --seed 2060 --min-walls 3 --linear-rigs 0.8 --photo-probability 0.8); train_set=mvs_photo ;;
-  5) STEPS=${STEPS:-1500}; SEED=${SEED:-2071}; views=5
+  5) STEPS=${STEPS:-1000}; SEED=${SEED:-2071}; views=5
      scans=(--num-scenes 300 --seed 2070 --min-walls 3 --linear-rigs 0.8 --photo-probability 1); train_set=mvs_photo2 ;;
   *) echo "train_mvs_model: STAGE must be 1 to 5, not '$STAGE'" >&2; exit 1 ;;
 esac
