@@ -145,6 +145,83 @@ std::array<uint8_t, 3> DtuErrorColor(double dist, double visualize_threshold, do
   return {to_byte(alpha + (1 - alpha)), to_byte(1 - alpha), to_byte(1 - alpha)};
 }
 
+namespace {
+
+// Step 1: the prediction after the (optional) seeded shuffle and greedy radius thinning.
+std::vector<Eigen::Vector3d> ThinPrediction(std::vector<Eigen::Vector3d> prediction, const DtuEvalOptions& options) {
+  if (options.shuffle_seed >= 0) ShuffleWithSeed(&prediction, static_cast<uint64_t>(options.shuffle_seed));
+  const std::vector<uint32_t> kept = GreedyRadiusThinning(prediction, options.downsample_density, options.num_threads);
+  std::vector<Eigen::Vector3d> down(kept.size());
+  for (size_t k = 0; k < kept.size(); ++k) down[k] = prediction[kept[k]];
+  return down;
+}
+
+// Steps 2 and 3: the thinned points inside the patch-widened bounding box, and those of them inside
+// the observation mask (with their positions among the thinned points).
+struct MaskedPrediction {
+  std::vector<Eigen::Vector3d> in_box, in_obs;
+  std::vector<uint32_t> in_obs_down_index;
+};
+
+MaskedPrediction MaskPrediction(const std::vector<Eigen::Vector3d>& down, const DtuObsMask& obs, double patch_size) {
+  // The port casts BB to float32 and subtracts/adds the (float) patch in float32 before comparing
+  // with the float64 points.
+  Eigen::Vector3d box_lo, box_hi, bb_min;
+  for (int c = 0; c < 3; ++c) {
+    const float bb_lo_f = static_cast<float>(obs.bb_min[c]);
+    const float bb_hi_f = static_cast<float>(obs.bb_max[c]);
+    const float patch_f = static_cast<float>(patch_size);
+    box_lo[c] = static_cast<double>(bb_lo_f - patch_f);
+    box_hi[c] = static_cast<double>(bb_hi_f + patch_f * 2.0f);
+    bb_min[c] = static_cast<double>(bb_lo_f);
+  }
+  MaskedPrediction out;
+  out.in_box.reserve(down.size());
+  out.in_obs.reserve(down.size());
+  out.in_obs_down_index.reserve(down.size());
+  const int saved_rounding = std::fegetround();
+  std::fesetround(FE_TONEAREST);  // np.around rounds half to even
+  for (size_t k = 0; k < down.size(); ++k) {
+    const Eigen::Vector3d& x = down[k];
+    if (!((x.array() >= box_lo.array()).all() && (x.array() < box_hi.array()).all())) continue;
+    out.in_box.push_back(x);
+    int64_t v[3];
+    for (int c = 0; c < 3; ++c) v[c] = static_cast<int64_t>(std::nearbyint((x[c] - bb_min[c]) / obs.res));
+    if (obs.At(v[0], v[1], v[2])) {
+      out.in_obs.push_back(x);
+      out.in_obs_down_index.push_back(static_cast<uint32_t>(k));
+    }
+  }
+  std::fesetround(saved_rounding);
+  return out;
+}
+
+// The STL points above the ground plane, with their indices.
+void StlAbovePlane(const DtuGroundTruth& gt, std::vector<Eigen::Vector3d>* above, std::vector<uint32_t>* index) {
+  const Eigen::Vector4d& p = gt.plane;
+  for (size_t i = 0; i < gt.stl_points.size(); ++i) {
+    const Eigen::Vector3d& x = gt.stl_points[i];
+    // Summed left to right as numpy's (P * [X;1]).sum(-1).
+    const double s = p[0] * x[0] + p[1] * x[1] + p[2] * x[2] + p[3];
+    if (s > 0) {
+      above->push_back(x);
+      index->push_back(static_cast<uint32_t>(i));
+    }
+  }
+}
+
+// The distances below max_dist (the others are dropped, not clamped).
+std::vector<double> BelowMaxDist(const std::vector<double>& d, double max_dist) {
+  std::vector<double> kept;
+  kept.reserve(d.size());
+  for (double v : d) {
+    if (v < max_dist) kept.push_back(v);
+  }
+  return kept;
+}
+
+}  // namespace
+
 DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const DtuGroundTruth& gt,
                                  const DtuEvalOptions& options, const std::string& source,
                                  DtuEvalDetails* details) {
@@ -165,56 +242,20 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
       std::launch::async, [&gt] { return std::make_unique<NearestNeighborIndex>(gt.stl_points); });
 
   // 1. Radius thinning.
-  if (options.shuffle_seed >= 0) ShuffleWithSeed(&prediction, static_cast<uint64_t>(options.shuffle_seed));
-  std::vector<Eigen::Vector3d> down;
-  {
-    const std::vector<uint32_t> kept =
-        GreedyRadiusThinning(prediction, options.downsample_density, options.num_threads);
-    down.resize(kept.size());
-    for (size_t k = 0; k < kept.size(); ++k) down[k] = prediction[kept[k]];
-  }
-  std::vector<Eigen::Vector3d>().swap(prediction);
+  std::vector<Eigen::Vector3d> down = ThinPrediction(std::move(prediction), options);
   m.n_down = down.size();
   LOG_INFO << scan_name << ": thinned " << m.n_input << " -> " << m.n_down << " points (radius "
            << options.downsample_density << ") in " << timer.Format();
   timer.Restart();
 
-  // 2./3. Box and observation mask. The port casts BB to float32 and subtracts/adds the (float)
-  // patch in float32 before comparing with the float64 points.
-  Eigen::Vector3d box_lo, box_hi, bb_min;
-  for (int c = 0; c < 3; ++c) {
-    const float bb_lo_f = static_cast<float>(obs.bb_min[c]);
-    const float bb_hi_f = static_cast<float>(obs.bb_max[c]);
-    const float patch_f = static_cast<float>(options.patch_size);
-    box_lo[c] = static_cast<double>(bb_lo_f - patch_f);
-    box_hi[c] = static_cast<double>(bb_hi_f + patch_f * 2.0f);
-    bb_min[c] = static_cast<double>(bb_lo_f);
-  }
-  std::vector<Eigen::Vector3d> in_box, in_obs;
-  std::vector<uint32_t> in_obs_down_index;  // position of each in-obs point among the down points
-  in_box.reserve(down.size());
-  in_obs.reserve(down.size());
-  in_obs_down_index.reserve(down.size());
-  const int saved_rounding = std::fegetround();
-  std::fesetround(FE_TONEAREST);  // np.around rounds half to even
-  for (size_t k = 0; k < down.size(); ++k) {
-    const Eigen::Vector3d& x = down[k];
-    if (!((x.array() >= box_lo.array()).all() && (x.array() < box_hi.array()).all())) continue;
-    in_box.push_back(x);
-    int64_t v[3];
-    for (int c = 0; c < 3; ++c) v[c] = static_cast<int64_t>(std::nearbyint((x[c] - bb_min[c]) / obs.res));
-    if (obs.At(v[0], v[1], v[2])) {
-      in_obs.push_back(x);
-      in_obs_down_index.push_back(static_cast<uint32_t>(k));
-    }
-  }
-  std::fesetround(saved_rounding);
-  m.n_in_bb = in_box.size();
-  m.n_in_obs = in_obs.size();
+  // 2./3. Box and observation mask.
+  const MaskedPrediction masked = MaskPrediction(down, obs, options.patch_size);
+  m.n_in_bb = masked.in_box.size();
+  m.n_in_obs = masked.in_obs.size();
   LOG_INFO << scan_name << ": " << m.n_in_bb << " points in the box, " << m.n_in_obs
            << " in the observation mask (" << timer.Format() << ")";
   timer.Restart();
-  if (in_obs.empty()) {
+  if (masked.in_obs.empty()) {
     THROW_DATA_ERROR(source) << "no prediction point falls inside the observation mask of " << scan_name
                              << " (is the cloud in DTU world coordinates, mm?)";
   }
@@ -223,46 +264,29 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
   std::vector<double> d2s;
   {
     const std::unique_ptr<NearestNeighborIndex> stl_index = stl_index_future.get();
-    d2s = stl_index->Distances(in_obs, options.num_threads);
+    d2s = stl_index->Distances(masked.in_obs, options.num_threads);
   }
-  LOG_INFO << scan_name << ": prediction -> STL distances (" << in_obs.size() << " queries, "
+  LOG_INFO << scan_name << ": prediction -> STL distances (" << masked.in_obs.size() << " queries, "
            << m.n_gt << " STL points) in " << timer.Format();
   timer.Restart();
 
   // 4b. Completeness: above-plane STL points to the in-box points.
   std::vector<Eigen::Vector3d> stl_above;
   std::vector<uint32_t> stl_above_index;
-  const Eigen::Vector4d& p = gt.plane;
-  for (size_t i = 0; i < gt.stl_points.size(); ++i) {
-    const Eigen::Vector3d& x = gt.stl_points[i];
-    // Summed left to right as numpy's (P * [X;1]).sum(-1).
-    const double s = p[0] * x[0] + p[1] * x[1] + p[2] * x[2] + p[3];
-    if (s > 0) {
-      stl_above.push_back(x);
-      stl_above_index.push_back(static_cast<uint32_t>(i));
-    }
-  }
+  StlAbovePlane(gt, &stl_above, &stl_above_index);
   m.n_gt_above = stl_above.size();
   THROW_CHECK(!stl_above.empty()) << scan_name << ": no STL point lies above the plane";
   std::vector<double> s2d;
   {
-    NearestNeighborIndex box_index(in_box);
+    NearestNeighborIndex box_index(masked.in_box);
     s2d = box_index.Distances(stl_above, options.num_threads);
   }
   LOG_INFO << scan_name << ": STL -> prediction distances (" << stl_above.size() << " queries, "
-           << in_box.size() << " points) in " << timer.Format();
+           << masked.in_box.size() << " points) in " << timer.Format();
 
-  // Means and medians over distances < max_dist (dropped, not clamped).
-  auto select = [&](const std::vector<double>& d) {
-    std::vector<double> kept;
-    kept.reserve(d.size());
-    for (double v : d) {
-      if (v < options.max_dist) kept.push_back(v);
-    }
-    return kept;
-  };
-  const std::vector<double> acc = select(d2s);
-  const std::vector<double> comp = select(s2d);
+  // Means and medians over distances < max_dist.
+  const std::vector<double> acc = BelowMaxDist(d2s, options.max_dist);
+  const std::vector<double> comp = BelowMaxDist(s2d, options.max_dist);
   m.n_acc = acc.size();
   m.n_comp = comp.size();
   if (acc.empty() || comp.empty()) {
@@ -277,7 +301,7 @@ DtuScanMetrics EvaluateDtuPoints(std::vector<Eigen::Vector3d> prediction, const 
 
   if (details != nullptr) {
     details->down_dist.assign(down.size(), -1.0);
-    for (size_t k = 0; k < in_obs_down_index.size(); ++k) details->down_dist[in_obs_down_index[k]] = d2s[k];
+    for (size_t k = 0; k < masked.in_obs_down_index.size(); ++k) details->down_dist[masked.in_obs_down_index[k]] = d2s[k];
     details->stl_dist.assign(gt.stl_points.size(), -1.0);
     for (size_t k = 0; k < stl_above_index.size(); ++k) details->stl_dist[stl_above_index[k]] = s2d[k];
     details->down_points = std::move(down);
