@@ -204,118 +204,116 @@ int ChooseSparseModel(const std::vector<SparseModelSummary>& candidates) {
   return best;
 }
 
-std::string RunColmapSparse(const std::string& image_dir, const std::string& workspace, const ColmapOptions& options) {
-  THROW_CHECK(options.Check()) << "invalid COLMAP options";
-  if (!DirExists(image_dir)) THROW_DATA_ERROR(image_dir) << "image folder does not exist";
-  {
-    std::error_code ec;
-    if (fs::exists(JoinPath(workspace, "images")) &&
-        fs::equivalent(fs::path(image_dir), fs::path(JoinPath(workspace, "images")), ec)) {
-      THROW_DATA_ERROR(image_dir) << "the input images must not be the workspace's images/ folder, which "
-                                     "image_undistorter overwrites; put them elsewhere (e.g. <workspace>/input)";
-    }
-  }
-  const std::string logs = JoinPath(workspace, "logs");
-  const std::string distorted = JoinPath(workspace, "sparse_distorted");
-  const std::string database = JoinPath(distorted, "database.db");
-  CreateDirs(logs);
-  CreateDirs(distorted);
-  const std::string threads = std::to_string(options.num_threads);
-  const int num_images = CountImageFiles(image_dir);
-  const std::string matcher = ResolveMatcher(options, num_images) + "_matcher";
-  const bool hierarchical = ResolveMapper(options, num_images) == "hierarchical";
-  const std::string mapper_step = hierarchical ? "hierarchical_mapper" : "mapper";
-  LOG_INFO << "COLMAP on " << num_images << " images: " << matcher << ", " << mapper_step
-           << (options.matcher == "auto" || options.mapper == "auto"
-                   ? " (auto: large-scene steps from " + std::to_string(options.large_scene_images) + " images)"
-                   : std::string());
-  Timer total;
+namespace {
 
-  const bool extract = options.overwrite || !StepDone(logs, "feature_extractor");
-  if (extract) {
+// The input images must not be the workspace's images/, which image_undistorter overwrites.
+void CheckImageFolder(const std::string& image_dir, const std::string& workspace) {
+  if (!DirExists(image_dir)) THROW_DATA_ERROR(image_dir) << "image folder does not exist";
+  std::error_code ec;
+  if (fs::exists(JoinPath(workspace, "images")) &&
+      fs::equivalent(fs::path(image_dir), fs::path(JoinPath(workspace, "images")), ec)) {
+    THROW_DATA_ERROR(image_dir) << "the input images must not be the workspace's images/ folder, which "
+                                   "image_undistorter overwrites; put them elsewhere (e.g. <workspace>/input)";
+  }
+}
+
+// One sparse reconstruction: its inputs, files and the steps chosen for the image count.
+struct SparseRun {
+  explicit SparseRun(const ColmapOptions& o) : options(o) {}
+  const ColmapOptions& options;
+  std::string image_dir, workspace, logs, distorted, database, vocab_tree, threads;
+  std::string matcher, mapper_step;  // COLMAP command names
+  bool hierarchical = false;
+};
+
+// Feature extraction, into a fresh database unless an earlier run finished it.
+void ExtractFeatures(const SparseRun& run) {
+  const ColmapOptions& options = run.options;
+  if (options.overwrite || !StepDone(run.logs, "feature_extractor")) {
     // A fresh feature extraction needs a fresh database (COLMAP would append to a stale one), and
     // every step must run again on it: removing all markers makes them run.
-    fs::remove(database);
-    for (const auto& entry : fs::directory_iterator(logs)) {
+    fs::remove(run.database);
+    for (const auto& entry : fs::directory_iterator(run.logs)) {
       const std::string name = entry.path().filename().string();
       if (name.rfind("colmap_", 0) == 0 && entry.path().extension() == ".done") fs::remove(entry.path());
     }
   }
-  RunColmapStep(logs, "feature_extractor",
-                {options.colmap_binary, "feature_extractor", "--database_path", database, "--image_path", image_dir,
-                 "--ImageReader.camera_model", options.camera_model, "--ImageReader.single_camera",
+  RunColmapStep(run.logs, "feature_extractor",
+                {options.colmap_binary, "feature_extractor", "--database_path", run.database, "--image_path",
+                 run.image_dir, "--ImageReader.camera_model", options.camera_model, "--ImageReader.single_camera",
                  options.single_camera ? "1" : "0", "--SiftExtraction.use_gpu", "0", "--SiftExtraction.num_threads",
-                 threads, "--SiftExtraction.max_image_size", std::to_string(options.sift_max_image_size),
+                 run.threads, "--SiftExtraction.max_image_size", std::to_string(options.sift_max_image_size),
                  "--SiftExtraction.max_num_features", std::to_string(options.sift_max_num_features)});
+}
 
-  // The vocabulary tree, from the scene's own descriptors: about 32 per visual word (COLMAP's
-  // default of 65,536 words wants some 2 million descriptors, more than a small scene has).
-  const std::string vocab_tree = JoinPath(distorted, "vocab_tree.bin");
-  if (matcher == "vocab_tree_matcher") {
-    const int64_t descriptors = static_cast<int64_t>(num_images) * options.sift_max_num_features / 2;
-    const int64_t words = std::clamp<int64_t>(descriptors / 32, 256, 65536);
-    RunColmapStep(logs, "vocab_tree_builder",
-                  {options.colmap_binary, "vocab_tree_builder", "--database_path", database, "--vocab_tree_path",
-                   vocab_tree, "--num_visual_words", std::to_string(words), "--branching",
-                   std::to_string(std::min<int64_t>(256, words))});
-  }
+// The vocabulary tree, from the scene's own descriptors: about 32 per visual word (COLMAP's
+// default of 65,536 words wants some 2 million descriptors, more than a small scene has).
+void BuildVocabTree(const SparseRun& run, int num_images) {
+  const int64_t descriptors = static_cast<int64_t>(num_images) * run.options.sift_max_num_features / 2;
+  const int64_t words = std::clamp<int64_t>(descriptors / 32, 256, 65536);
+  RunColmapStep(run.logs, "vocab_tree_builder",
+                {run.options.colmap_binary, "vocab_tree_builder", "--database_path", run.database, "--vocab_tree_path",
+                 run.vocab_tree, "--num_visual_words", std::to_string(words), "--branching",
+                 std::to_string(std::min<int64_t>(256, words))});
+}
 
-  // Matching + mapping, once into the usual layout or once per attempt into attempt_<k>/.
+// Matching and mapping of one attempt (of options.sfm_attempts, each into attempt_<k>/ when there
+// are several); returns the summaries of the models it left.
+std::vector<SparseModelSummary> MatchAndMap(const SparseRun& run, int attempt) {
+  const ColmapOptions& options = run.options;
   const int attempts = options.sfm_attempts;
-  if (attempts > 1 && StepDone(logs, matcher)) {
-    THROW_DATA_ERROR(database) << "was matched by an earlier run with one attempt, so it no longer holds the "
-                                  "features alone that each attempt starts from; rerun with --overwrite to use "
-                                  "several attempts";
+  const std::string suffix = attempts > 1 ? "_attempt_" + std::to_string(attempt) : "";
+  const std::string dir = attempts > 1 ? JoinPath(run.distorted, "attempt_" + std::to_string(attempt)) : run.distorted;
+  const std::string attempt_db = attempts > 1 ? JoinPath(dir, "database.db") : run.database;
+  if (attempts > 1) {
+    if (!StepDone(run.logs, run.matcher + suffix)) {
+      fs::remove_all(dir);  // a fresh attempt: no models of an unfinished one
+      CreateDirs(dir);
+      // Each attempt matches its own copy of the features (copied under a temporary name).
+      const std::string tmp = attempt_db + ".tmp";
+      fs::copy_file(run.database, tmp, fs::copy_options::overwrite_existing);
+      fs::rename(tmp, attempt_db);
+    }
+    LOG_INFO << "COLMAP matching + mapping, attempt " << attempt << " of " << attempts;
   }
-  std::vector<SparseModelSummary> candidates;
-  for (int attempt = 1; attempt <= attempts; ++attempt) {
-    const std::string suffix = attempts > 1 ? "_attempt_" + std::to_string(attempt) : "";
-    const std::string dir = attempts > 1 ? JoinPath(distorted, "attempt_" + std::to_string(attempt)) : distorted;
-    const std::string attempt_db = attempts > 1 ? JoinPath(dir, "database.db") : database;
-    if (attempts > 1) {
-      if (!StepDone(logs, matcher + suffix)) {
-        fs::remove_all(dir);  // a fresh attempt: no models of an unfinished one
-        CreateDirs(dir);
-        // Each attempt matches its own copy of the features (copied under a temporary name).
-        const std::string tmp = attempt_db + ".tmp";
-        fs::copy_file(database, tmp, fs::copy_options::overwrite_existing);
-        fs::rename(tmp, attempt_db);
-      }
-      LOG_INFO << "COLMAP matching + mapping, attempt " << attempt << " of " << attempts;
-    }
-    std::vector<std::string> match = {options.colmap_binary, matcher, "--database_path", attempt_db,
-                                      "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads", threads};
-    if (matcher == "vocab_tree_matcher") {
-      match.insert(match.end(), {"--VocabTreeMatching.vocab_tree_path", vocab_tree});
-    }
-    RunColmapStep(logs, matcher + suffix, match);
-    // A mapper that runs again must not leave models of an earlier run beside its own.
-    if (!StepDone(logs, mapper_step + suffix)) {
-      for (const std::string& model : ModelFolders(dir)) fs::remove_all(model);
-    }
-    std::vector<std::string> mapper = {options.colmap_binary, mapper_step, "--database_path", attempt_db,
-                                       "--image_path",        image_dir,   "--output_path",   dir};
-    if (hierarchical) {
-      mapper.insert(mapper.end(), {"--num_workers", threads, "--leaf_max_num_images",
-                                   std::to_string(options.hierarchical_leaf_images)});
-    } else {
-      mapper.insert(mapper.end(), {"--Mapper.num_threads", threads});
-    }
-    try {
-      RunColmapStep(logs, mapper_step + suffix, mapper);
-    } catch (const Error& e) {
-      // One attempt that builds no model (no good initial pair in its matches) is not the end when
-      // others remain; without a marker, a rerun tries it again.
-      if (attempts == 1) throw;
-      LOG_WARNING << "attempt " << attempt << " of " << attempts << " failed: " << e.what();
-    }
-    for (const std::string& model : ModelFolders(dir)) candidates.push_back(SummarizeSparseModel(model, attempt));
+  std::vector<std::string> match = {options.colmap_binary, run.matcher, "--database_path", attempt_db,
+                                    "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads", run.threads};
+  if (run.matcher == "vocab_tree_matcher") {
+    match.insert(match.end(), {"--VocabTreeMatching.vocab_tree_path", run.vocab_tree});
   }
+  RunColmapStep(run.logs, run.matcher + suffix, match);
+  // A mapper that runs again must not leave models of an earlier run beside its own.
+  if (!StepDone(run.logs, run.mapper_step + suffix)) {
+    for (const std::string& model : ModelFolders(dir)) fs::remove_all(model);
+  }
+  std::vector<std::string> mapper = {options.colmap_binary, run.mapper_step, "--database_path", attempt_db,
+                                     "--image_path",        run.image_dir,   "--output_path",   dir};
+  if (run.hierarchical) {
+    mapper.insert(mapper.end(), {"--num_workers", run.threads, "--leaf_max_num_images",
+                                 std::to_string(options.hierarchical_leaf_images)});
+  } else {
+    mapper.insert(mapper.end(), {"--Mapper.num_threads", run.threads});
+  }
+  try {
+    RunColmapStep(run.logs, run.mapper_step + suffix, mapper);
+  } catch (const Error& e) {
+    // One attempt that builds no model (no good initial pair in its matches) is not the end when
+    // others remain; without a marker, a rerun tries it again.
+    if (attempts == 1) throw;
+    LOG_WARNING << "attempt " << attempt << " of " << attempts << " failed: " << e.what();
+  }
+  std::vector<SparseModelSummary> models;
+  for (const std::string& model : ModelFolders(dir)) models.push_back(SummarizeSparseModel(model, attempt));
+  return models;
+}
 
-  // The mapper may split a scene into several models, and attempts differ: keep the best one.
+// Keeps the best model (the mapper may split a scene into several, and attempts differ), records
+// the choice and undistorts the images with it into the workspace.
+void UndistortBestModel(const SparseRun& run, const std::vector<SparseModelSummary>& candidates) {
   const int chosen = ChooseSparseModel(candidates);
   if (chosen < 0) {
-    throw Error("COLMAP mapper registered no images from " + image_dir + " (see " + JoinPath(logs, "colmap_" + mapper_step + "*.log") +
+    throw Error("COLMAP mapper registered no images from " + run.image_dir + " (see " +
+                JoinPath(run.logs, "colmap_" + run.mapper_step + "*.log") +
                 "): too few matches; try more overlapping images or the exhaustive matcher");
   }
   const SparseModelSummary& best = candidates[chosen];
@@ -324,18 +322,56 @@ std::string RunColmapSparse(const std::string& image_dir, const std::string& wor
              << " points, reprojection error " << c.mean_reprojection_error << " px"
              << (&c == &best ? "  <- chosen" : "");
   }
-  WriteModelChoice(JoinPath(logs, "colmap_models.json"), candidates, chosen);
+  WriteModelChoice(JoinPath(run.logs, "colmap_models.json"), candidates, chosen);
   // A new choice (other attempts, or a workspace from before the choice was recorded) must be
   // undistorted again.
-  const std::string chosen_marker = JoinPath(logs, "colmap_chosen_model.txt");
+  const std::string chosen_marker = JoinPath(run.logs, "colmap_chosen_model.txt");
   if (!FileExists(chosen_marker) || ReadFileText(chosen_marker) != best.path + "\n") {
-    fs::remove(StepMarker(logs, "image_undistorter"));
+    fs::remove(StepMarker(run.logs, "image_undistorter"));
   }
-  RunColmapStep(logs, "image_undistorter",
-                {options.colmap_binary, "image_undistorter", "--image_path", image_dir, "--input_path", best.path,
-                 "--output_path", workspace, "--output_type", "COLMAP", "--max_image_size",
-                 std::to_string(options.undistort_max_image_size)});
+  RunColmapStep(run.logs, "image_undistorter",
+                {run.options.colmap_binary, "image_undistorter", "--image_path", run.image_dir, "--input_path",
+                 best.path, "--output_path", run.workspace, "--output_type", "COLMAP", "--max_image_size",
+                 std::to_string(run.options.undistort_max_image_size)});
   WriteFileAtomically(chosen_marker, [&](std::ostream& out) { out << best.path << "\n"; }, false);
+}
+
+}  // namespace
+
+std::string RunColmapSparse(const std::string& image_dir, const std::string& workspace, const ColmapOptions& options) {
+  THROW_CHECK(options.Check()) << "invalid COLMAP options";
+  CheckImageFolder(image_dir, workspace);
+  SparseRun run(options);
+  run.image_dir = image_dir;
+  run.workspace = workspace;
+  run.logs = JoinPath(workspace, "logs");
+  run.distorted = JoinPath(workspace, "sparse_distorted");
+  run.database = JoinPath(run.distorted, "database.db");
+  run.vocab_tree = JoinPath(run.distorted, "vocab_tree.bin");
+  run.threads = std::to_string(options.num_threads);
+  CreateDirs(run.logs);
+  CreateDirs(run.distorted);
+  const int num_images = CountImageFiles(image_dir);
+  run.matcher = ResolveMatcher(options, num_images) + "_matcher";
+  run.hierarchical = ResolveMapper(options, num_images) == "hierarchical";
+  run.mapper_step = run.hierarchical ? "hierarchical_mapper" : "mapper";
+  LOG_INFO << "COLMAP on " << num_images << " images: " << run.matcher << ", " << run.mapper_step
+           << (options.matcher == "auto" || options.mapper == "auto"
+                   ? " (auto: large-scene steps from " + std::to_string(options.large_scene_images) + " images)"
+                   : std::string());
+  Timer total;
+  ExtractFeatures(run);
+  if (run.matcher == "vocab_tree_matcher") BuildVocabTree(run, num_images);
+  if (options.sfm_attempts > 1 && StepDone(run.logs, run.matcher)) {
+    THROW_DATA_ERROR(run.database) << "was matched by an earlier run with one attempt, so it no longer holds the "
+                                      "features alone that each attempt starts from; rerun with --overwrite to use "
+                                      "several attempts";
+  }
+  std::vector<SparseModelSummary> candidates;
+  for (int attempt = 1; attempt <= options.sfm_attempts; ++attempt) {
+    for (SparseModelSummary& model : MatchAndMap(run, attempt)) candidates.push_back(std::move(model));
+  }
+  UndistortBestModel(run, candidates);
   LOG_INFO << "COLMAP sparse reconstruction finished in " << FormatDuration(total.ElapsedSeconds());
   return JoinPath(workspace, "sparse");
 }
