@@ -182,6 +182,144 @@ void ParallelForChunks(size_t n, int num_threads, size_t chunk,
               [&](int c, int) { fn(c * chunk, std::min(n, (static_cast<size_t>(c) + 1) * chunk)); });
 }
 
+namespace {
+
+// Step 1 of the thinning: one 64-bit cell key per point (x, y, z cells, z fastest) with its index.
+void FillCellKeys(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& origin,
+                  const Eigen::Vector3d& extent, double cell_size, int num_threads, LargeArray<KeyIndex>* items) {
+  const size_t n = points.size();
+  const Eigen::Vector3d max_cell = ((extent - origin) / cell_size).array().floor();
+  if ((max_cell.array() + 1 <= kMaxCell).all()) {
+    ParallelForChunks(n, num_threads, 1 << 16, [&](size_t b, size_t e) {
+      for (size_t i = b; i < e; ++i) {
+        uint64_t key = 0;
+        for (int c = 0; c < 3; ++c) {
+          const uint64_t cell = static_cast<uint64_t>(std::floor((points[i][c] - origin[c]) / cell_size)) + 1;
+          key = (key << kBitsPerAxis) | cell;
+        }
+        (*items)[i] = {key, static_cast<uint32_t>(i)};
+      }
+    });
+    return;
+  }
+  std::vector<uint32_t> cx = AxisCells(points, 0, origin[0], cell_size);
+  std::vector<uint32_t> cy = AxisCells(points, 1, origin[1], cell_size);
+  std::vector<uint32_t> cz = AxisCells(points, 2, origin[2], cell_size);
+  for (size_t i = 0; i < n; ++i) {
+    (*items)[i].key = (uint64_t{cx[i]} << (2 * kBitsPerAxis)) | (uint64_t{cy[i]} << kBitsPerAxis) | cz[i];
+    (*items)[i].index = static_cast<uint32_t>(i);
+  }
+}
+
+size_t CountCells(const KeyIndex* sorted, size_t n) {
+  size_t num_cells = 0;
+  for (size_t p = 0; p < n; ++p) num_cells += (p == 0 || sorted[p].key != sorted[p - 1].key);
+  return num_cells;
+}
+
+// Step 2: the cells (unique keys of the sorted points) and the points in cell order: position,
+// cell and original index.
+struct SortedCells {
+  struct Xyz {
+    double v[3];
+  };
+
+  SortedCells(const KeyIndex* sorted, const std::vector<Eigen::Vector3d>& points, int num_threads)
+      : n(points.size()),
+        num_cells(CountCells(sorted, n)),
+        cell_keys(num_cells),
+        cell_begin(num_cells + 1),
+        sorted_cell(n),
+        sorted_points(n),
+        sorted_index(n),
+        position(n) {
+    for (size_t p = 0, c = 0; p < n; ++p) {
+      if (p == 0 || sorted[p].key != sorted[p - 1].key) {
+        cell_keys[c] = sorted[p].key;
+        cell_begin[c] = static_cast<uint32_t>(p);
+        ++c;
+      }
+      sorted_cell[p] = static_cast<uint32_t>(c - 1);
+    }
+    cell_begin[num_cells] = static_cast<uint32_t>(n);
+    ParallelForChunks(n, num_threads, 1 << 16, [&](size_t b, size_t e) {
+      for (size_t p = b; p < e; ++p) {
+        sorted_index[p] = sorted[p].index;
+        position[sorted[p].index] = static_cast<uint32_t>(p);
+        const Eigen::Vector3d& x = points[sorted[p].index];
+        sorted_points[p] = {{x[0], x[1], x[2]}};
+      }
+    });
+  }
+
+  size_t n, num_cells;
+  LargeArray<uint64_t> cell_keys;
+  LargeArray<uint32_t> cell_begin;   // first sorted position of each cell, and n
+  LargeArray<uint32_t> sorted_cell;  // the cell of each sorted position
+  LargeArray<Xyz> sorted_points;
+  LargeArray<uint32_t> sorted_index;  // sorted position -> original index
+  LargeArray<uint32_t> position;      // original index -> sorted position
+};
+
+// Step 3: for each cell and each of the 9 (dx, dy) neighbour columns, the range of sorted positions
+// of the cells (cx+dx, cy+dy, cz-1..cz+1): contiguous because keys order z fastest. One monotone
+// sweep per column offset; 18 entries per cell.
+void NeighbourRanges(const SortedCells& cells, int num_threads, LargeArray<uint32_t>* ranges) {
+  const size_t num_cells = cells.num_cells;
+  ParallelForChunks(9, num_threads, 1, [&](size_t b, size_t e) {
+    for (size_t d = b; d < e; ++d) {
+      const int64_t dx = static_cast<int64_t>(d / 3) - 1;
+      const int64_t dy = static_cast<int64_t>(d % 3) - 1;
+      const int64_t offset = dx * (int64_t{1} << (2 * kBitsPerAxis)) + dy * (int64_t{1} << kBitsPerAxis);
+      size_t lo_cell = 0;
+      for (size_t c = 0; c < num_cells; ++c) {
+        const uint64_t lo = static_cast<uint64_t>(static_cast<int64_t>(cells.cell_keys[c]) + offset - 1);
+        const uint64_t hi = lo + 2;
+        while (lo_cell < num_cells && cells.cell_keys[lo_cell] < lo) ++lo_cell;
+        size_t hi_cell = lo_cell;
+        while (hi_cell < num_cells && cells.cell_keys[hi_cell] <= hi) ++hi_cell;
+        (*ranges)[c * 18 + 2 * d] = cells.cell_begin[lo_cell];
+        (*ranges)[c * 18 + 2 * d + 1] = cells.cell_begin[hi_cell];
+      }
+    }
+  });
+}
+
+// Step 4: the greedy pass itself, sequential by definition (each decision depends on earlier ones).
+// Returns the kept original indices in increasing order.
+std::vector<uint32_t> GreedyPass(const SortedCells& cells, const LargeArray<uint32_t>& ranges, double r2) {
+  const size_t n = cells.n;
+  // `removed` is indexed by sorted position (fresh anonymous memory reads as zero).
+  LargeArray<uint8_t> removed(n);
+  for (size_t i = 0; i < n; ++i) {
+    const uint32_t p = cells.position[i];
+    if (removed[p]) continue;
+    const double* x = cells.sorted_points[p].v;
+    const uint32_t* cell_ranges = &ranges[size_t{cells.sorted_cell[p]} * 18];
+    for (int d = 0; d < 9; ++d) {
+      const uint32_t end = cell_ranges[2 * d + 1];
+      for (uint32_t q = cell_ranges[2 * d]; q < end; ++q) {
+        if (removed[q] || cells.sorted_index[q] <= i) continue;
+        const double* y = cells.sorted_points[q].v;
+        const double ex = x[0] - y[0];
+        double d2 = ex * ex;
+        const double ey = x[1] - y[1];
+        d2 += ey * ey;
+        const double ez = x[2] - y[2];
+        d2 += ez * ez;
+        if (d2 <= r2) removed[q] = 1;
+      }
+    }
+  }
+  std::vector<uint32_t> kept;
+  for (size_t i = 0; i < n; ++i) {
+    if (!removed[cells.position[i]]) kept.push_back(static_cast<uint32_t>(i));
+  }
+  return kept;
+}
+
+}  // namespace
+
 std::vector<uint32_t> GreedyRadiusThinning(const std::vector<Eigen::Vector3d>& points, double radius,
                                            int num_threads) {
   THROW_CHECK(std::isfinite(radius) && radius > 0) << "radius " << radius;
@@ -198,113 +336,14 @@ std::vector<uint32_t> GreedyRadiusThinning(const std::vector<Eigen::Vector3d>& p
   // Slightly larger than the radius so that rounding in the cell computation can never put two
   // points within the radius more than one cell apart.
   const double cell_size = radius * (1 + 1e-6);
-  const double r2 = radius * radius;
-
-  // 1. One 64-bit cell key per point, sorted with the point index.
   LargeArray<KeyIndex> items(n);
-  const Eigen::Vector3d max_cell = ((extent - origin) / cell_size).array().floor();
-  if ((max_cell.array() + 1 <= kMaxCell).all()) {
-    ParallelForChunks(n, num_threads, 1 << 16, [&](size_t b, size_t e) {
-      for (size_t i = b; i < e; ++i) {
-        uint64_t key = 0;
-        for (int c = 0; c < 3; ++c) {
-          const uint64_t cell = static_cast<uint64_t>(std::floor((points[i][c] - origin[c]) / cell_size)) + 1;
-          key = (key << kBitsPerAxis) | cell;
-        }
-        items[i] = {key, static_cast<uint32_t>(i)};
-      }
-    });
-  } else {
-    std::vector<uint32_t> cx = AxisCells(points, 0, origin[0], cell_size);
-    std::vector<uint32_t> cy = AxisCells(points, 1, origin[1], cell_size);
-    std::vector<uint32_t> cz = AxisCells(points, 2, origin[2], cell_size);
-    for (size_t i = 0; i < n; ++i) {
-      items[i].key = (uint64_t{cx[i]} << (2 * kBitsPerAxis)) | (uint64_t{cy[i]} << kBitsPerAxis) | cz[i];
-      items[i].index = static_cast<uint32_t>(i);
-    }
-  }
+  FillCellKeys(points, origin, extent, cell_size, num_threads, &items);
   LargeArray<KeyIndex> scratch(num_threads > 1 ? n : 0);
   const KeyIndex* sorted = ParallelSort(items.data(), scratch.data(), n, num_threads);
-
-  // 2. Cells (unique keys) and the points in cell order: position, cell and original index.
-  size_t num_cells = 0;
-  for (size_t p = 0; p < n; ++p) num_cells += (p == 0 || sorted[p].key != sorted[p - 1].key);
-  LargeArray<uint64_t> cell_keys(num_cells);
-  LargeArray<uint32_t> cell_begin(num_cells + 1);
-  LargeArray<uint32_t> sorted_cell(n);
-  for (size_t p = 0, c = 0; p < n; ++p) {
-    if (p == 0 || sorted[p].key != sorted[p - 1].key) {
-      cell_keys[c] = sorted[p].key;
-      cell_begin[c] = static_cast<uint32_t>(p);
-      ++c;
-    }
-    sorted_cell[p] = static_cast<uint32_t>(c - 1);
-  }
-  cell_begin[num_cells] = static_cast<uint32_t>(n);
-  struct Xyz {
-    double v[3];
-  };
-  LargeArray<Xyz> sorted_points(n);
-  LargeArray<uint32_t> sorted_index(n), position(n);
-  ParallelForChunks(n, num_threads, 1 << 16, [&](size_t b, size_t e) {
-    for (size_t p = b; p < e; ++p) {
-      sorted_index[p] = sorted[p].index;
-      position[sorted[p].index] = static_cast<uint32_t>(p);
-      const Eigen::Vector3d& x = points[sorted[p].index];
-      sorted_points[p] = {{x[0], x[1], x[2]}};
-    }
-  });
-
-  // 3. For each cell and each of the 9 (dx, dy) neighbour columns, the range of sorted positions of
-  // the cells (cx+dx, cy+dy, cz-1..cz+1): contiguous because keys order z fastest. One monotone
-  // sweep per column offset.
-  LargeArray<uint32_t> ranges(num_cells * 18);
-  ParallelForChunks(9, num_threads, 1, [&](size_t b, size_t e) {
-    for (size_t d = b; d < e; ++d) {
-      const int64_t dx = static_cast<int64_t>(d / 3) - 1;
-      const int64_t dy = static_cast<int64_t>(d % 3) - 1;
-      const int64_t offset = dx * (int64_t{1} << (2 * kBitsPerAxis)) + dy * (int64_t{1} << kBitsPerAxis);
-      size_t lo_cell = 0;
-      for (size_t c = 0; c < num_cells; ++c) {
-        const uint64_t lo = static_cast<uint64_t>(static_cast<int64_t>(cell_keys[c]) + offset - 1);
-        const uint64_t hi = lo + 2;
-        while (lo_cell < num_cells && cell_keys[lo_cell] < lo) ++lo_cell;
-        size_t hi_cell = lo_cell;
-        while (hi_cell < num_cells && cell_keys[hi_cell] <= hi) ++hi_cell;
-        ranges[c * 18 + 2 * d] = cell_begin[lo_cell];
-        ranges[c * 18 + 2 * d + 1] = cell_begin[hi_cell];
-      }
-    }
-  });
-
-  // 4. The greedy pass itself is sequential by definition (each decision depends on earlier ones).
-  // `removed` is indexed by sorted position (fresh anonymous memory reads as zero).
-  LargeArray<uint8_t> removed(n);
-  for (size_t i = 0; i < n; ++i) {
-    const uint32_t p = position[i];
-    if (removed[p]) continue;
-    const double* x = sorted_points[p].v;
-    const uint32_t* cell_ranges = &ranges[size_t{sorted_cell[p]} * 18];
-    for (int d = 0; d < 9; ++d) {
-      const uint32_t end = cell_ranges[2 * d + 1];
-      for (uint32_t q = cell_ranges[2 * d]; q < end; ++q) {
-        if (removed[q] || sorted_index[q] <= i) continue;
-        const double* y = sorted_points[q].v;
-        const double ex = x[0] - y[0];
-        double d2 = ex * ex;
-        const double ey = x[1] - y[1];
-        d2 += ey * ey;
-        const double ez = x[2] - y[2];
-        d2 += ez * ez;
-        if (d2 <= r2) removed[q] = 1;
-      }
-    }
-  }
-  std::vector<uint32_t> kept;
-  for (size_t i = 0; i < n; ++i) {
-    if (!removed[position[i]]) kept.push_back(static_cast<uint32_t>(i));
-  }
-  return kept;
+  const SortedCells cells(sorted, points, num_threads);
+  LargeArray<uint32_t> ranges(cells.num_cells * 18);
+  NeighbourRanges(cells, num_threads, &ranges);
+  return GreedyPass(cells, ranges, radius * radius);
 }
 
 struct NearestNeighborIndex::Impl {
