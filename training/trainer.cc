@@ -33,6 +33,26 @@ namespace {
 std::atomic<int> g_stop_signal{0};
 void HandleStopSignal(int sig) { g_stop_signal.store(sig); }
 
+// SIGINT and SIGTERM set g_stop_signal while it exists (the loop then stops with a checkpoint).
+class StopSignalScope {
+ public:
+  StopSignalScope() {
+    g_stop_signal.store(0);
+    old_int_ = std::signal(SIGINT, HandleStopSignal);
+    old_term_ = std::signal(SIGTERM, HandleStopSignal);
+  }
+  ~StopSignalScope() {
+    std::signal(SIGINT, old_int_);
+    std::signal(SIGTERM, old_term_);
+  }
+  StopSignalScope(const StopSignalScope&) = delete;
+  StopSignalScope& operator=(const StopSignalScope&) = delete;
+
+ private:
+  void (*old_int_)(int) = nullptr;
+  void (*old_term_)(int) = nullptr;
+};
+
 std::string CheckpointBase(const std::string& output_dir, int64_t step) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "step_%07lld", static_cast<long long>(step));
@@ -323,6 +343,38 @@ TrainSummary EvaluateOnly(const TrainOptions& options, TrainTask& task, int64_t 
   return summary;
 }
 
+// The batch of step `step`: consecutive entries of its epoch's seeded permutation of the set.
+std::vector<int64_t> BatchIndices(const TrainOptions& options, int64_t step, int64_t steps_per_epoch,
+                                  int64_t train_size) {
+  const int64_t epoch = step / steps_per_epoch, in_epoch = step % steps_per_epoch;
+  const std::vector<int64_t> perm =
+      Rng::For(options.seed, 0x65706f6368ULL, static_cast<uint64_t>(epoch)).Permutation(train_size);
+  std::vector<int64_t> indices;
+  for (int b = 0; b < options.batch_size; ++b) indices.push_back(perm[(in_epoch * options.batch_size + b) % perm.size()]);
+  return indices;
+}
+
+// Forward, backward, gradient clipping and the update of one step (0-based `step`); a non-finite
+// loss or gradient norm skips the update. Fills loss, metric and grad_norm of the record.
+StepRecord OptimiserStep(TrainTask& task, AdamW* optimizer, const std::vector<int64_t>& indices,
+                         const TrainOptions& options, int64_t step) {
+  task.SetTrainMode();
+  StepOutput out = task.Forward(indices, options.seed, step);
+  optimizer->ZeroGrad();
+  out.loss.backward();
+  StepRecord r;
+  r.grad_norm = ClipGradNorm(optimizer->parameters(), options.clip_norm);
+  r.loss = out.loss.item<double>();
+  r.metric = out.metric;
+  if (!std::isfinite(r.loss) || !std::isfinite(r.grad_norm)) {
+    LOG_WARNING << "step " << step + 1 << ": non-finite loss " << r.loss << " or gradient norm " << r.grad_norm
+                << ": update skipped";
+  } else {
+    optimizer->Step();
+  }
+  return r;
+}
+
 }  // namespace
 
 torch::Device TrainDevice(const TrainOptions& options) { return ParseDevice(options.device); }
@@ -363,9 +415,7 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
 
   TrainLog log(options.output_dir, state.step, task->metric_name(), task->val_error_name(), task->val_rate_name());
   summary.first_step = summary.last_step = state.step;
-  g_stop_signal.store(0);
-  auto old_int = std::signal(SIGINT, HandleStopSignal);
-  auto old_term = std::signal(SIGTERM, HandleStopSignal);
+  const StopSignalScope stop_signals;
 
   auto validate = [&](int64_t step) {
     if (options.val_data_dir.empty()) return;
@@ -395,36 +445,20 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
       options.run_steps > 0 ? std::min(options.steps, state.step + options.run_steps) : options.steps;
   while (step < stop_at) {
     Timer step_timer;
-    const int64_t epoch = step / steps_per_epoch, in_epoch = step % steps_per_epoch;
-    const std::vector<int64_t> perm = Rng::For(options.seed, 0x65706f6368ULL, static_cast<uint64_t>(epoch))
-                                          .Permutation(task->train_size());
-    std::vector<int64_t> indices;
-    for (int b = 0; b < options.batch_size; ++b) indices.push_back(perm[(in_epoch * options.batch_size + b) % perm.size()]);
     const double lr = ScheduledLearningRate(schedule, options.lr_schedule, step, steps_per_epoch);
     optimizer.set_lr(lr);
-
-    task->SetTrainMode();
-    StepOutput out = task->Forward(indices, options.seed, step);
-    optimizer.ZeroGrad();
-    out.loss.backward();
-    const double grad_norm = ClipGradNorm(optimizer.parameters(), options.clip_norm);
-    const double loss = out.loss.item<double>();
-    if (!std::isfinite(loss) || !std::isfinite(grad_norm)) {
-      LOG_WARNING << "step " << step + 1 << ": non-finite loss " << loss << " or gradient norm " << grad_norm
-                  << ": update skipped";
-    } else {
-      optimizer.Step();
-    }
+    const StepRecord r = OptimiserStep(*task, &optimizer, BatchIndices(options, step, steps_per_epoch, task->train_size()),
+                                       options, step);
     ++step;
-    last_loss = loss;
+    last_loss = r.loss;
     const double seconds = step_timer.ElapsedSeconds();
     elapsed += seconds;
     recent = recent == 0 ? seconds : 0.9 * recent + 0.1 * seconds;
-    log.Add(StepRecord{step, loss, out.metric, lr, grad_norm, seconds, elapsed});
+    log.Add(StepRecord{step, r.loss, r.metric, lr, r.grad_norm, seconds, elapsed});
     if (step % options.log_every == 0 || step == options.steps) {
-      LOG_INFO << "step " << step << "/" << options.steps << " loss " << Fixed(loss, 4) << " " << task->metric_name()
-               << " " << Fixed(out.metric, 4) << " lr " << std::setprecision(3) << lr << " |g| "
-               << Fixed(grad_norm, 2) << " " << Fixed(seconds, 1) << " s/step, ETA "
+      LOG_INFO << "step " << step << "/" << options.steps << " loss " << Fixed(r.loss, 4) << " " << task->metric_name()
+               << " " << Fixed(r.metric, 4) << " lr " << std::setprecision(3) << lr << " |g| "
+               << Fixed(r.grad_norm, 2) << " " << Fixed(seconds, 1) << " s/step, ETA "
                << FormatDuration(recent * static_cast<double>(options.steps - step));
     }
     const bool stop = g_stop_signal.load() != 0;
@@ -443,8 +477,6 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
   }
   if (summary.last_checkpoint.empty() && step > state.step) checkpoint(step, elapsed);
   log.Flush();
-  std::signal(SIGINT, old_int);
-  std::signal(SIGTERM, old_term);
   summary.last_step = step;
   summary.seconds = run_timer.ElapsedSeconds();
   summary.last_loss = last_loss;
