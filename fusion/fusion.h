@@ -31,10 +31,8 @@
 // identical results (the output pass re-checks each view's count against the histogram; the tests
 // compare both modes bit for bit). The alternative of caching per-view reprojections between rounds
 // would cost ~16 bytes per pixel and source (~290 MB per 1600x1152 view with 10 sources), i.e. not
-// bounded for hundreds of views; the histogram costs nothing. Measured on 16 views of 640x480 with
-// 10 sources each (the shared 2-core machine, loaded): one-pass 18.9 s, recompute 54.9 s (2 threads);
-// 23.7 s vs 76.8 s (1 thread). On the DTU-layout fixture (8 views of 160x128): 0.19 s vs 0.62 s.
-// kRecompute runs the authors' literal 10 passes (kept for verification and timing).
+// bounded for hundreds of views; the histogram costs nothing (timings: docs/benchmarks.md, "Fusion:
+// the one-pass search"). kRecompute runs the authors' literal 10 passes (kept for verification).
 #pragma once
 
 #include <cstdint>
@@ -135,12 +133,10 @@ struct FusionOptions {
 // ../shared/data stands on white paper on a glass table) the quarter is filled with confident-looking
 // wrong depths. So here t stays >= -0.5 (tolerances at most ~3x the authors' base i/4 px and i/1300,
 // instead of 100x), a pixel must also have confidence > 0.9, and its image must not be flat to within
-// one grey level (min_texture; the temple's black backdrop). Measured (data/README.md, MVS card): on
-// the real statue and the temple ring the cloud goes from clutter to a clean object; on the synthetic
-// demo with ground truth, F-score at 0.05 falls from 61.3% to 56.8% in one COLMAP run (precision
-// 89.1% -> 92.8%, recall 46.8% -> 40.9%) and from 65.5% to 64.3% in another. The texture window is
-// 15x15 so that it sees the edges of small flat-coloured patches (a 7x7 one punched holes in the
-// demo floor's discs), while large flat areas like the temple's backdrop still fail it.
+// one grey level (min_texture; the temple's black backdrop). What they remove on the statue and the
+// temple, and cost in recall on the demo: docs/benchmarks.md, "Fusion: the real-scene limits". The
+// texture window is 15x15 so that it sees the edges of small flat-coloured patches (a 7x7 one punched
+// holes in the demo floor's discs), while large flat areas like the temple's backdrop still fail it.
 struct RealSceneFusionDefaults {
   static constexpr double kMinLogScale = -0.5;
   static constexpr double kMinConfidence = 0.9;

@@ -36,8 +36,8 @@ struct MeshingOptions {
   // EstimateNormals), oriented consistently over a tangent-plane graph. Fusion output has normals.
   int normal_neighbors = 30;
   // Threads for the Poisson solve (<= 0: all cores). Default 1: Open3D parallelises it with OpenMP,
-  // whose spinning barriers made a depth-6 solve 16x slower (3.6 s -> 57 s) with 2 threads on a
-  // loaded 2-core machine; use more on a dedicated machine.
+  // whose spinning barriers slow the solve many times over on a loaded machine; use more on a
+  // dedicated machine (docs/benchmarks.md).
   int num_threads = 1;
   // Tiled meshing for clouds too large for one solve: > 0 splits the robust bounds into tiles of at
   // most this many points (median splits along the longest side), solves each tile with its

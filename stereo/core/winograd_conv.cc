@@ -81,9 +81,8 @@ class Workspace {
 
 // The convolution runs in bands of output rows. The Winograd kernel's scratchpad alone is about
 // 7 KB per output pixel for 256 -> 384 channels, so a whole 1/4-resolution map of a 1600x1152 image
-// would need 0.7 GB; bands of about kBandPixels pixels keep it and the blocked copies to ~50 MB.
-// Measured on 5x512x640 (igev_bench_mvs, 2 cores): 4096-pixel bands 1026 MiB peak, 16384-pixel bands
-// 1091 MiB, whole maps 1172 MiB; the times (6.0-7.2 s) were within the machine's noise.
+// would need 0.7 GB; bands of about kBandPixels pixels keep it and the blocked copies to ~50 MB
+// (the lowest peak of the band sizes tried, at the same speed: docs/benchmarks.md).
 constexpr int64_t kBandPixels = 4096;
 
 // Output rows per band: a multiple of 4 (the kernel's output tile) of about kBandPixels pixels,
