@@ -1,16 +1,20 @@
 // Tests of io/base (checks, atomic files, progress formatting); registered by io/io.cmake.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <stdexcept>
+#include <vector>
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/base/progress.h"
+#include "io/base/random.h"
 #include "tests/testing.h"
 
 namespace igev {
@@ -128,4 +132,54 @@ TEST(Timer, MeasuresASleepAndRestarts) {
 }
 
 }  // namespace
+
+// The two integer conventions draw the same numbers: [lo, hi] inclusive is [lo, hi + 1) exclusive.
+TEST(Random, IntegerConventionsAgree) {
+  RandomGenerator<SplitMix64> inclusive(SplitMix64(42)), exclusive(SplitMix64(42));
+  std::vector<int> counts(7, 0);
+  for (int i = 0; i < 7000; ++i) {
+    const int a = inclusive.UniformInt(-3, 3);
+    ASSERT_EQ(a, exclusive.Int(-3, 4));
+    ASSERT_GE(a, -3);
+    ASSERT_LE(a, 3);
+    ++counts[a + 3];
+  }
+  for (int c : counts) EXPECT_NEAR(c, 1000, 150);  // ~5 sigma of a binomial(7000, 1/7)
+  EXPECT_THROW(inclusive.UniformInt(2, 1), Error);
+  EXPECT_THROW(exclusive.Int(2, 2), Error);
+}
+
+TEST(Random, PermutationAndSample) {
+  RandomGenerator<SplitMix64> rng(SplitMix64(3));
+  std::vector<int64_t> p = rng.Permutation(50);
+  std::vector<int64_t> sorted = p;
+  std::sort(sorted.begin(), sorted.end());
+  for (int64_t i = 0; i < 50; ++i) EXPECT_EQ(sorted[i], i);
+  EXPECT_NE(p, sorted);  // a given seed; the identity has probability 1/50!
+  const std::vector<int> s = rng.Sample(10, 4);
+  ASSERT_EQ(s.size(), 4u);
+  for (int v : s) EXPECT_TRUE(v >= 0 && v < 10);
+  EXPECT_EQ(std::set<int>(s.begin(), s.end()).size(), 4u);
+}
+
+TEST(Random, UniformAndNormalMoments) {
+  RandomGenerator<SplitMix64> rng(SplitMix64(9));
+  double sum = 0, sum2 = 0, normal_sum = 0, normal_sum2 = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double u = rng.Uniform(2.0, 4.0);
+    ASSERT_GE(u, 2.0);
+    ASSERT_LT(u, 4.0);
+    sum += u;
+    sum2 += u * u;
+    const double z = rng.Normal();
+    normal_sum += z;
+    normal_sum2 += z * z;
+  }
+  EXPECT_NEAR(sum / n, 3.0, 0.03);
+  EXPECT_NEAR(sum2 / n - (sum / n) * (sum / n), 1.0 / 3.0, 0.02);
+  EXPECT_NEAR(normal_sum / n, 0.0, 0.04);
+  EXPECT_NEAR(normal_sum2 / n, 1.0, 0.05);
+}
+
 }  // namespace igev

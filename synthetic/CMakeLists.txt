@@ -6,7 +6,7 @@
 find_library(IGEV_EMBREE3_LIBRARY NAMES embree3 libembree3.so.3 REQUIRED)
 igev_add_library(NAME igev_synthetic
   SRCS
-    random.h random.cc
+    random.h
     texture.h texture.cc
     shapes.h shapes.cc
     scene.h scene.cc
