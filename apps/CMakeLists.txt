@@ -117,7 +117,7 @@ if(TARGET apps_eval_mvs_test)
 endif()
 
 # igev_bench_fusion: fusion peak memory and time against the number of views (analytic scene, no network).
-igev_add_executable(NAME igev_bench_fusion SRCS bench_fusion.cc LINK_LIBS igev_fusion igev_io igev_app_common)
+igev_add_executable(NAME igev_bench_fusion SRCS bench_fusion.cc LINK_LIBS igev_fusion igev_synthetic igev_io igev_app_common)
 
 # igev_report: report.html of a workspace or an evaluation folder (report/report.h), torch-free;
 # apps/report_command_test runs it on the report fixture and checks its errors. The target is

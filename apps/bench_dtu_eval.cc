@@ -11,9 +11,6 @@
 // are a jittered grid on it; the prediction is 40 overlapping "views" (row-major pixel grids over
 // 160 mm squares, 0.15 mm depth noise) plus 2% outliers; the mask observes voxels within 5 mm of
 // the surface with x <= 140 mm; the plane keeps z < 615 mm.
-#include <spawn.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -39,8 +36,6 @@
 #include "io/base/logging.h"
 #include "io/base/progress.h"
 #include "io/point_cloud.h"
-
-extern char** environ;
 
 namespace {
 
@@ -133,34 +128,6 @@ igev::eval::DtuEvalRunOptions RunOptions(const std::string& dir, int run, int th
   return options;
 }
 
-struct ChildResult {
-  double wall_seconds = 0;
-  double cpu_seconds = 0;  // user + system time of the child (all its threads)
-  double max_rss_mb = 0;
-  int status = -1;
-};
-
-// Runs this executable with `args` and waits for it, collecting its own resource usage.
-ChildResult RunChild(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  const auto start = std::chrono::steady_clock::now();
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, "/proc/self/exe", nullptr, nullptr, argv.data(), environ);
-  THROW_CHECK_EQ(rc, 0) << "cannot start a child process";
-  int status = 0;
-  struct rusage usage {};
-  THROW_CHECK_EQ(wait4(pid, &status, 0, &usage), pid);
-  ChildResult result;
-  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  result.max_rss_mb = usage.ru_maxrss / 1024.0;  // ru_maxrss is in KiB on Linux
-  result.cpu_seconds = usage.ru_utime.tv_sec + usage.ru_stime.tv_sec +
-                       1e-6 * (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -207,7 +174,7 @@ int main(int argc, char** argv) {
                                              std::to_string(threads)};
     std::vector<std::string> gen = common;
     gen.insert(gen.end(), {"--child", "generate"});
-    const ChildResult g = RunChild(gen);
+    const igev::apps::ChildUsage g = igev::apps::RunSelfAsChild(gen);
     THROW_CHECK_EQ(g.status, 0) << "generating the synthetic scan failed";
 
     std::vector<double> walls, cpus, rss;
@@ -218,7 +185,7 @@ int main(int argc, char** argv) {
       std::vector<std::string> eval = common;
       eval.insert(eval.end(), {"--child", "evaluate", "--child-run", std::to_string(run)});
       if (no_clouds) eval.push_back("--no-error-clouds");
-      const ChildResult r = RunChild(eval);
+      const igev::apps::ChildUsage r = igev::apps::RunSelfAsChild(eval);
       THROW_CHECK_EQ(r.status, 0) << "evaluation run " << run << " failed";
       const nlohmann::json report = nlohmann::json::parse(
           igev::ReadFileText(JoinPath(RunOptions(dir, run, threads, true).out_dir, "dtu_eval.json")));
@@ -229,10 +196,10 @@ int main(int argc, char** argv) {
           << "runs disagree";
       walls.push_back(r.wall_seconds);
       cpus.push_back(r.cpu_seconds);
-      rss.push_back(r.max_rss_mb);
+      rss.push_back(r.peak_rss_mib);
       char line[256];
       std::snprintf(line, sizeof(line), "| %d | %.2f | %.2f | %.0f | %.6f | %.6f | %zu | %zu |\n", run,
-                    r.wall_seconds, r.cpu_seconds, r.max_rss_mb, scan["accuracy"].get<double>(), scan["completeness"].get<double>(),
+                    r.wall_seconds, r.cpu_seconds, r.peak_rss_mib, scan["accuracy"].get<double>(), scan["completeness"].get<double>(),
                     scan["counts"]["n_down"].get<size_t>(), scan["counts"]["n_in_obs"].get<size_t>());
       std::cout << line << std::flush;
     }

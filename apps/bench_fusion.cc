@@ -12,8 +12,6 @@
 // any peak exceeds --max-rss-mib (4096 by default).
 #include <CLI/CLI.hpp>
 
-#include <sys/resource.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -32,155 +30,18 @@
 #include <opencv2/core.hpp>
 
 #include "apps/app_util.h"
+#include "apps/bench_util.h"
 #include "fusion/fusion.h"
 #include "io/base/check.h"
 #include "io/base/file_util.h"
 #include "io/base/logging.h"
 #include "io/depth_io.h"
 #include "io/image_io.h"
+#include "synthetic/fusion_bench_scene.h"
 
 namespace {
 
 using namespace igev;
-
-struct Sphere {
-  Eigen::Vector3d center;
-  double radius;
-  Eigen::Vector3d color;
-};
-
-const std::vector<Sphere>& Spheres() {
-  static const std::vector<Sphere> spheres = {
-      {{0, 0, 0.5}, 0.5, {0.9, 0.3, 0.2}},
-      {{0.9, 0.4, 0.3}, 0.3, {0.2, 0.7, 0.3}},
-      {{-0.7, -0.8, 0.35}, 0.35, {0.2, 0.3, 0.9}},
-      {{-0.6, 0.9, 0.2}, 0.2, {0.8, 0.8, 0.2}},
-  };
-  return spheres;
-}
-
-// World-to-camera transform of a camera at `eye` looking at `target` (x right, y down, z forward).
-Eigen::Matrix4d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
-  const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d R;
-  R.row(0) = x.transpose();
-  R.row(1) = y.transpose();
-  R.row(2) = z.transpose();
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = R;
-  T.topRightCorner<3, 1>() = -R * eye;
-  return T;
-}
-
-// Nearest hit of the ray o + s d (s > 0) with the plane and the spheres: distance and colour.
-bool Trace(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double* s_hit, Eigen::Vector3d* color) {
-  double best = std::numeric_limits<double>::infinity();
-  if (d.z() < -1e-9) {
-    const double s = -o.z() / d.z();
-    const Eigen::Vector3d p = o + s * d;
-    if (s > 0 && std::abs(p.x()) < 4 && std::abs(p.y()) < 4) {
-      best = s;
-      // Checker texture with a smooth gradient, so colours vary everywhere.
-      const int checker = (static_cast<int>(std::floor(p.x() * 4)) + static_cast<int>(std::floor(p.y() * 4))) & 1;
-      *color = Eigen::Vector3d(0.3 + 0.5 * checker, 0.4 + 0.05 * p.x(), 0.5 + 0.05 * p.y());
-    }
-  }
-  for (const Sphere& sphere : Spheres()) {
-    const Eigen::Vector3d oc = o - sphere.center;
-    const double b = oc.dot(d);
-    const double c = oc.squaredNorm() - sphere.radius * sphere.radius;
-    const double disc = b * b - c;
-    if (disc < 0) continue;
-    const double s = -b - std::sqrt(disc);
-    if (s > 1e-6 && s < best) {
-      best = s;
-      const Eigen::Vector3d n = (o + s * d - sphere.center) / sphere.radius;
-      *color = sphere.color * (0.6 + 0.4 * std::max(0.0, n.z()));
-    }
-  }
-  *s_hit = best;
-  return std::isfinite(best);
-}
-
-struct SceneOptions {
-  std::string dir;
-  int num_views = 500;
-  int width = 160;
-  int height = 128;
-  int num_sources = 10;
-};
-
-// Writes images/, depth/ and the camera list cams.txt (one view per line: id, K, extrinsic, sources).
-void GenerateScene(const SceneOptions& options) {
-  CreateDirs(JoinPath(options.dir, "images"));
-  CreateDirs(JoinPath(options.dir, "depth"));
-  const int n = options.num_views;
-  const int rings = 5;
-  const double f = 0.9 * options.width;
-  Eigen::Matrix3d K;
-  K << f, 0, (options.width - 1) / 2.0, 0, f, (options.height - 1) / 2.0, 0, 0, 1;
-  std::vector<Eigen::Matrix4d> poses(n);
-  std::vector<Eigen::Vector3d> centers(n);
-  for (int i = 0; i < n; ++i) {
-    // Golden-angle azimuths and interleaved rings: the first N views of any N cover the whole ring
-    // evenly, so every count fuses the same scene, only more densely.
-    const int ring = i % rings;
-    const double azimuth = i * M_PI * (3.0 - std::sqrt(5.0));
-    const double elevation = (25.0 + 8.0 * ring) * M_PI / 180.0;
-    const double radius = 3.5;
-    centers[i] = Eigen::Vector3d(radius * std::cos(elevation) * std::cos(azimuth),
-                                 radius * std::cos(elevation) * std::sin(azimuth), radius * std::sin(elevation));
-    poses[i] = LookAt(centers[i], Eigen::Vector3d(0, 0, 0.3));
-  }
-  std::ofstream cams(JoinPath(options.dir, "cams.txt"));
-  cams.precision(17);
-  std::mt19937 rng(1234);
-  std::normal_distribution<float> noise(0.0f, 0.001f);
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Matrix3d R = poses[i].topLeftCorner<3, 3>();
-    cv::Mat depth(options.height, options.width, CV_32FC1, cv::Scalar(0));
-    cv::Mat image(options.height, options.width, CV_8UC3, cv::Scalar(0, 0, 0));
-    for (int row = 0; row < options.height; ++row) {
-      for (int col = 0; col < options.width; ++col) {
-        const Eigen::Vector3d ray_cam((col - K(0, 2)) / f, (row - K(1, 2)) / f, 1.0);
-        const Eigen::Vector3d d = (R.transpose() * ray_cam).normalized();
-        double s;
-        Eigen::Vector3d color;
-        if (!Trace(centers[i], d, &s, &color)) continue;
-        const double z = (R * (s * d)).z();  // z-depth in the camera frame
-        depth.at<float>(row, col) = static_cast<float>(z) * (1.0f + noise(rng));
-        for (int c = 0; c < 3; ++c) {
-          image.at<cv::Vec3b>(row, col)[c] = static_cast<uint8_t>(std::clamp(color[c] * 255.0, 0.0, 255.0));
-        }
-      }
-    }
-    char name[32];
-    std::snprintf(name, sizeof(name), "%08d", i);
-    io::WritePfm(JoinPath(options.dir, std::string("depth/") + name + ".pfm"), depth);
-    io::WriteImageRgb(JoinPath(options.dir, std::string("images/") + name + ".png"), image);
-    cams << i;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) cams << ' ' << K(r, c);
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) cams << ' ' << poses[i](r, c);
-    cams << '\n';
-  }
-  // Sources: the nearest camera centres among ALL views; a child fusing N views keeps those < N.
-  std::ofstream pairs(JoinPath(options.dir, "sources.txt"));
-  for (int i = 0; i < n; ++i) {
-    std::vector<std::pair<double, int>> by_distance;
-    for (int j = 0; j < n; ++j) {
-      if (j != i) by_distance.emplace_back((centers[i] - centers[j]).norm(), j);
-    }
-    std::sort(by_distance.begin(), by_distance.end());
-    pairs << i;
-    for (size_t k = 0; k < by_distance.size() && k < 40; ++k) pairs << ' ' << by_distance[k].second;
-    pairs << '\n';
-  }
-  THROW_CHECK(cams.good() && pairs.good()) << "cannot write the scene in " << options.dir;
-}
 
 // The first `num_views` views of the generated scene as a fusion input (sources among them only).
 fusion::FusionInput LoadInput(const std::string& dir, int num_views, int width, int height, int num_sources) {
@@ -217,7 +78,7 @@ fusion::FusionInput LoadInput(const std::string& dir, int num_views, int width, 
   return input;
 }
 
-struct ChildResult {
+struct RunResult {
   int num_views = 0;
   bool ok = false;
   double wall_seconds = 0;
@@ -229,7 +90,7 @@ struct ChildResult {
 }  // namespace
 
 int main(int argc, char** argv) {
-  SceneOptions scene;
+  synthetic::FusionBenchSceneOptions scene;
   std::string views_list = "50,100,250,500";
   std::string mode = "dynamic";
   int child_views = 0;
@@ -285,30 +146,21 @@ int main(int argc, char** argv) {
     LOG_INFO << "Generating " << scene.num_views << " views of " << scene.width << "x" << scene.height << " in "
              << scene.dir;
     const auto gen_start = std::chrono::steady_clock::now();
-    GenerateScene(scene);
+    synthetic::GenerateFusionBenchScene(scene);
     LOG_INFO << "Scene written in "
              << std::chrono::duration<double>(std::chrono::steady_clock::now() - gen_start).count() << " s";
 
-    std::vector<ChildResult> results;
+    std::vector<RunResult> results;
     for (int count : counts) {
-      ChildResult r;
+      RunResult r;
       r.num_views = count;
-      const auto start = std::chrono::steady_clock::now();
-      const pid_t pid = fork();
-      THROW_CHECK(pid >= 0) << "fork failed";
-      if (pid == 0) {
-        const std::string views = std::to_string(count), w = std::to_string(scene.width),
-                          h = std::to_string(scene.height), t = std::to_string(threads);
-        execl("/proc/self/exe", argv[0], "--child", views.c_str(), "--dir", scene.dir.c_str(), "--width", w.c_str(),
-              "--height", h.c_str(), "--mode", mode.c_str(), "--threads", t.c_str(), static_cast<char*>(nullptr));
-        _exit(127);
-      }
-      int status = 0;
-      struct rusage usage {};
-      THROW_CHECK(wait4(pid, &status, 0, &usage) == pid);
-      r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      r.peak_rss_mib = usage.ru_maxrss / 1024.0;  // kilobytes on Linux
-      r.ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      const std::string views = std::to_string(count), w = std::to_string(scene.width),
+                        h = std::to_string(scene.height), t = std::to_string(threads);
+      const apps::ChildUsage usage = apps::RunSelfAsChild(
+          {argv[0], "--child", views, "--dir", scene.dir, "--width", w, "--height", h, "--mode", mode, "--threads", t});
+      r.wall_seconds = usage.wall_seconds;
+      r.peak_rss_mib = usage.peak_rss_mib;
+      r.ok = usage.status == 0;
       std::ifstream result(JoinPath(scene.dir, "result_" + std::to_string(count) + ".txt"));
       if (!(result >> r.points >> r.fusion_seconds)) r.ok = false;
       results.push_back(r);
@@ -321,7 +173,7 @@ int main(int argc, char** argv) {
 
     bool failed = false;
     std::printf("\n%8s %12s %10s %12s %12s %14s\n", "views", "points", "fusion_s", "s/view", "peak_MiB", "MiB/100views");
-    for (const ChildResult& r : results) {
+    for (const RunResult& r : results) {
       std::printf("%8d %12lld %10.2f %12.4f %12.1f %14.1f%s\n", r.num_views, static_cast<long long>(r.points),
                   r.fusion_seconds, r.fusion_seconds / r.num_views, r.peak_rss_mib, 100.0 * r.peak_rss_mib / r.num_views,
                   r.ok ? "" : "  FAILED");
@@ -329,8 +181,8 @@ int main(int argc, char** argv) {
     }
     if (results.size() >= 2) {
       // Linearity: the growth per view between the smallest and the largest count.
-      const ChildResult& a = results.front();
-      const ChildResult& b = results.back();
+      const RunResult& a = results.front();
+      const RunResult& b = results.back();
       if (b.num_views != a.num_views) {
         std::printf("\nbetween %d and %d views: %.2f ms and %.3f MiB per additional view\n", a.num_views, b.num_views,
                     1000.0 * (b.fusion_seconds - a.fusion_seconds) / (b.num_views - a.num_views),

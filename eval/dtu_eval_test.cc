@@ -424,15 +424,6 @@ TEST(PointSearch, NearestNeighbourMatchesBruteForce) {
   EXPECT_THROW(NearestNeighborIndex(empty).Distances(queries), Error);
 }
 
-TEST(PointSearch, ParallelForCoversEveryIndexOnceAndRethrows) {
-  std::vector<int> hits(100003, 0);
-  ParallelForChunks(hits.size(), 3, 1000, [&](size_t b, size_t e) {
-    for (size_t i = b; i < e; ++i) ++hits[i];
-  });
-  for (int h : hits) ASSERT_EQ(h, 1);
-  EXPECT_THROW(ParallelForChunks(100, 2, 1, [](size_t b, size_t) { THROW_CHECK(b != 50); }), Error);
-}
-
 // ---------------------------------------------------------------------------------------------
 // MAT files
 

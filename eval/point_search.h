@@ -13,11 +13,6 @@
 
 namespace igev::eval {
 
-// Runs fn(begin, end) over [0, n) in chunks of `chunk` on `num_threads` threads (the calling thread
-// included). Chunks are handed out dynamically; exceptions are rethrown in the caller.
-void ParallelForChunks(size_t n, int num_threads, size_t chunk,
-                       const std::function<void(size_t begin, size_t end)>& fn);
-
 // Greedy radius thinning as DTU's reducePts_haa.m and DTUeval-python do it: the points are visited in
 // index order; each point that is still alive keeps itself and removes every later point within
 // `radius` (squared Euclidean distance <= radius^2, as sklearn's radius_neighbors). Returns the

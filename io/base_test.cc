@@ -13,6 +13,7 @@
 
 #include "io/base/check.h"
 #include "io/base/file_util.h"
+#include "io/base/parallel.h"
 #include "io/base/progress.h"
 #include "io/base/random.h"
 #include "tests/testing.h"
@@ -180,6 +181,15 @@ TEST(Random, UniformAndNormalMoments) {
   EXPECT_NEAR(sum2 / n - (sum / n) * (sum / n), 1.0 / 3.0, 0.02);
   EXPECT_NEAR(normal_sum / n, 0.0, 0.04);
   EXPECT_NEAR(normal_sum2 / n, 1.0, 0.05);
+}
+
+TEST(Parallel, ChunksCoverEveryIndexOnceAndRethrow) {
+  std::vector<int> hits(100003, 0);
+  ParallelForChunks(hits.size(), 3, 1000, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) ++hits[i];
+  });
+  for (int h : hits) ASSERT_EQ(h, 1);
+  EXPECT_THROW(ParallelForChunks(100, 2, 1, [](size_t b, size_t) { THROW_CHECK(b != 50); }), Error);
 }
 
 }  // namespace igev

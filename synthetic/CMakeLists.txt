@@ -16,6 +16,7 @@ igev_add_library(NAME igev_synthetic
     ground_truth.h ground_truth.cc
     dataset_util.h dataset_util.cc
     datasets.h mvs_dataset.cc stereo_dataset.cc demo_scene.cc
+    fusion_bench_scene.h fusion_bench_scene.cc
   PUBLIC_LINK_LIBS igev_io igev_base Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE_LINK_LIBS ${IGEV_EMBREE3_LIBRARY})
 

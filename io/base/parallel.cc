@@ -39,4 +39,17 @@ void ParallelFor(int n, int num_threads, const std::function<void(int, int)>& fn
   if (error) std::rethrow_exception(error);
 }
 
+void ParallelForChunks(size_t n, int num_threads, size_t chunk,
+                       const std::function<void(size_t begin, size_t end)>& fn) {
+  if (n == 0) return;
+  chunk = std::max<size_t>(1, chunk);
+  const size_t num_chunks = (n + chunk - 1) / chunk;
+  if (std::min<size_t>(std::max(1, num_threads), num_chunks) == 1) {
+    fn(0, n);
+    return;
+  }
+  ParallelFor(static_cast<int>(num_chunks), num_threads,
+              [&](int c, int) { fn(c * chunk, std::min(n, (static_cast<size_t>(c) + 1) * chunk)); });
+}
+
 }  // namespace igev
