@@ -28,19 +28,6 @@ namespace {
 // ---------------------------------------------------------------------------------------------
 // Helpers
 
-// Expects `fn` to throw igev::DataError whose message contains every string of `parts`.
-template <typename Fn>
-void ExpectDataError(Fn&& fn, const std::vector<std::string>& parts) {
-  try {
-    fn();
-    ADD_FAILURE() << "expected a DataError";
-  } catch (const DataError& e) {
-    for (const std::string& part : parts) {
-      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << "'" << e.what() << "' lacks '" << part << "'";
-    }
-  }
-}
-
 // A square grid of `spacing` on z = z0 covering [0, extent]^2.
 std::vector<Eigen::Vector3d> Grid(double extent, double spacing, double z0) {
   std::vector<Eigen::Vector3d> points;
@@ -361,7 +348,7 @@ TEST(DtuEval, MeshModeOnAShiftedPlaneMesh) {
   // A vertex-only file in mesh mode is a clear error, not a crash.
   const std::string cloud_path = JoinPath(dir, "cloud.ply");
   WriteCloud(cloud_path, Grid(2, 0.5, 0));
-  ExpectDataError([&] { ReadDtuPrediction(cloud_path, options); }, {cloud_path, "triangles"});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuPrediction(cloud_path, options); }, {cloud_path, "triangles"});
 }
 
 TEST(DtuEval, ErrorColoursFollowThePort) {
@@ -489,26 +476,26 @@ void WriteRawMat(const std::string& path, const char* name, std::vector<size_t> 
 TEST(MatReader, BadFilesGiveClearErrors) {
   const std::string dir = testing::CreateTestDir("dtu_mat_bad");
   const std::string missing = JoinPath(dir, "ObsMask9_10.mat");
-  ExpectDataError([&] { ReadDtuObsMask(missing); }, {missing, "does not exist"});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuObsMask(missing); }, {missing, "does not exist"});
 
   const std::string other = JoinPath(dir, "other.mat");
   WriteRawMat(other, "Foo", {2, 2}, {1, 2, 3, 4});
-  ExpectDataError([&] { ReadDtuObsMask(other); }, {other, "missing variable 'ObsMask'", "Foo"});
-  ExpectDataError([&] { ReadDtuPlane(other); }, {other, "missing variable 'P'"});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuObsMask(other); }, {other, "missing variable 'ObsMask'", "Foo"});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuPlane(other); }, {other, "missing variable 'P'"});
 
   const std::string bad_plane = JoinPath(dir, "bad_plane.mat");
   WriteRawMat(bad_plane, "P", {3, 1}, {1, 2, 3});
-  ExpectDataError([&] { ReadDtuPlane(bad_plane); }, {bad_plane, "4x1"});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuPlane(bad_plane); }, {bad_plane, "4x1"});
   const std::string nan_plane = JoinPath(dir, "nan_plane.mat");
   WriteRawMat(nan_plane, "P", {4, 1}, {1, 2, std::nan(""), 3});
-  ExpectDataError([&] { ReadDtuPlane(nan_plane); }, {nan_plane, "non-finite"});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuPlane(nan_plane); }, {nan_plane, "non-finite"});
 
   const std::string not_mat = JoinPath(dir, "not_a_mat.mat");
   WriteFileAtomically(not_mat, [](std::ostream& out) { out << "this is not a MAT file at all"; });
-  ExpectDataError([&] { ReadDtuObsMask(not_mat); }, {not_mat, "MAT"});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuObsMask(not_mat); }, {not_mat, "MAT"});
 
   std::istringstream stream("garbage");
-  ExpectDataError([&] { ReadDtuPlane(stream, "my-stream"); }, {"my-stream"});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuPlane(stream, "my-stream"); }, {"my-stream"});
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -519,27 +506,27 @@ TEST(DtuEval, BadPredictionsGiveClearErrors) {
   const DtuGroundTruth gt = PlaneGroundTruth();
   const DtuEvalOptions options;
   const std::string missing = JoinPath(dir, "none.ply");
-  ExpectDataError([&] { ReadDtuPrediction(missing, options); }, {missing});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuPrediction(missing, options); }, {missing});
 
   const std::string empty = JoinPath(dir, "empty.ply");
   WriteFileAtomically(empty, [](std::ostream& out) {
     out << "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
   });
-  ExpectDataError([&] { ReadDtuPrediction(empty, options); }, {empty});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuPrediction(empty, options); }, {empty});
 
   const std::string nan_cloud = JoinPath(dir, "nan.ply");
   WriteFileAtomically(nan_cloud, [](std::ostream& out) {
     out << "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
            "end_header\n1 2 3\nnan 0 0\n";
   });
-  ExpectDataError([&] { ReadDtuPrediction(nan_cloud, options); }, {nan_cloud});
+  testing::ExpectDataErrorMentioning([&] { ReadDtuPrediction(nan_cloud, options); }, {nan_cloud});
 
   // The library entry point validates too.
-  ExpectDataError([&] { EvaluateDtuPoints({}, gt, options, "empty-source"); }, {"empty-source", "no points"});
-  ExpectDataError([&] { EvaluateDtuPoints({{1, 2, std::numeric_limits<double>::infinity()}}, gt, options, "inf-source"); },
+  testing::ExpectDataErrorMentioning([&] { EvaluateDtuPoints({}, gt, options, "empty-source"); }, {"empty-source", "no points"});
+  testing::ExpectDataErrorMentioning([&] { EvaluateDtuPoints({{1, 2, std::numeric_limits<double>::infinity()}}, gt, options, "inf-source"); },
                   {"inf-source", "non-finite"});
   // A cloud far from the scan: nothing in the mask.
-  ExpectDataError([&] { EvaluateDtuPoints(Grid(2, 0.5, 500), gt, options, "far-source"); },
+  testing::ExpectDataErrorMentioning([&] { EvaluateDtuPoints(Grid(2, 0.5, 500), gt, options, "far-source"); },
                   {"far-source", "observation mask"});
 }
 

@@ -81,4 +81,26 @@ void ExpectDataError(const std::function<void()>& f, const std::string& needle) 
   }
 }
 
+void ExpectDataErrorMentioning(const std::function<void()>& f, const std::vector<std::string>& parts) {
+  try {
+    f();
+    ADD_FAILURE() << "expected a DataError";
+  } catch (const DataError& e) {
+    for (const std::string& part : parts) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << "'" << e.what() << "' lacks '" << part << "'";
+    }
+  }
+}
+
+void ExpectDataErrorFrom(const std::function<void()>& f, const std::string& source, const std::string& needle) {
+  try {
+    f();
+    ADD_FAILURE() << "no error for " << source << " (expected '" << needle << "')";
+  } catch (const DataError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(source, 0), 0u) << what;
+    EXPECT_NE(what.find(needle), std::string::npos) << "'" << needle << "' not in: " << what;
+  }
+}
+
 }  // namespace igev::testing

@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace igev::testing {
 
@@ -28,6 +29,10 @@ bool SharedRequired();
 
 // Expects `f` to throw igev::DataError whose message contains `needle` (a file name, a problem).
 void ExpectDataError(const std::function<void()>& f, const std::string& needle);
+// ... whose message contains every string of `parts`.
+void ExpectDataErrorMentioning(const std::function<void()>& f, const std::vector<std::string>& parts);
+// ... whose message starts with `source` (the file or stream it names) and contains `needle`.
+void ExpectDataErrorFrom(const std::function<void()>& f, const std::string& source, const std::string& needle);
 
 }  // namespace igev::testing
 

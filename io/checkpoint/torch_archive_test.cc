@@ -322,19 +322,6 @@ TEST(TorchArchive, RewritesFixtureCheckpointBitExactly) {
 
 // --- Broken inputs -----------------------------------------------------------------------------
 
-// Expects a DataError whose message names `source` and contains `needle`.
-template <typename F>
-void ExpectDataError(F f, const std::string& source, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no error for " << source << " (expected '" << needle << "')";
-  } catch (const DataError& e) {
-    const std::string what = e.what();
-    EXPECT_EQ(what.rfind(source, 0), 0u) << what;
-    EXPECT_NE(what.find(needle), std::string::npos) << "'" << needle << "' not in: " << what;
-  }
-}
-
 std::string WriteBytes(const std::string& name, const std::vector<uint8_t>& bytes) {
   static const std::string dir = testing::CreateTestDir("torch_archive_broken");
   const std::string path = JoinPath(dir, name);
@@ -380,11 +367,11 @@ TEST(TorchArchive, RejectsTruncatedFiles) {
                      good.size() - 100, good.size() - 23, good.size() - 1}) {
     const std::vector<uint8_t> truncated(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(cut));
     const std::string path = WriteBytes("truncated_" + std::to_string(cut) + ".pth", truncated);
-    ExpectDataError([&] { ReadStateDict(path); }, path, "");
+    testing::ExpectDataErrorFrom([&] { ReadStateDict(path); }, path, "");
   }
   // Truncated through its central directory only: the message says so.
   const std::vector<uint8_t> tail_cut(good.begin(), good.end() - 1);
-  ExpectDataError([&] { ReadStateDict(tail_cut, "cut"); }, "cut", "truncated");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(tail_cut, "cut"); }, "cut", "truncated");
 }
 
 TEST(TorchArchive, RejectsTruncatedFixture) {
@@ -393,47 +380,47 @@ TEST(TorchArchive, RejectsTruncatedFixture) {
   for (size_t cut : {size_t{1}, size_t{64}, size_t{1117}, good.size() / 2, good.size() - 30}) {
     std::vector<uint8_t> truncated(good.begin(), good.begin() + static_cast<std::ptrdiff_t>(cut));
     const std::string out = WriteBytes("case_b_cut_" + std::to_string(cut) + ".pt", truncated);
-    ExpectDataError([&] { ReadTensorDict(out); }, out, "");
+    testing::ExpectDataErrorFrom([&] { ReadTensorDict(out); }, out, "");
   }
 }
 
 TEST(TorchArchive, RejectsNonZip) {
   const std::string text = "this is not a checkpoint\n";
   const std::string path = WriteBytes("not_a_zip.pth", std::vector<uint8_t>(text.begin(), text.end()));
-  ExpectDataError([&] { ReadStateDict(path); }, path, "not a zip");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(path); }, path, "not a zip");
   const std::string empty = WriteBytes("empty.pth", {});
-  ExpectDataError([&] { ReadStateDict(empty); }, empty, "not a zip");
-  ExpectDataError([&] { ReadStateDict(JoinPath(testing::CreateTestDir("x"), "missing.pth")); }, "", "");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(empty); }, empty, "not a zip");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(JoinPath(testing::CreateTestDir("x"), "missing.pth")); }, "", "");
   std::vector<uint8_t> legacy = {0x80, 0x02, 0x8a, 0x0a, 0x6c, 0xfc, 0x9c, 0x46, 0xf9, 0x20, 0x6a, 0xa8, 0x50, 0x19, 0x2e};
   legacy.resize(64, 0);
-  ExpectDataError([&] { ReadStateDict(legacy, "legacy.pth"); }, "legacy.pth", "legacy (pre-1.6) torch.save format");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(legacy, "legacy.pth"); }, "legacy.pth", "legacy (pre-1.6) torch.save format");
   const auto no_pickle = Zip({{"a/version", "3\n"}});
-  ExpectDataError([&] { ReadStateDict(no_pickle, "nopkl"); }, "nopkl", "data.pkl");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(no_pickle, "nopkl"); }, "nopkl", "data.pkl");
 }
 
 TEST(TorchArchive, RejectsUnsupportedOpcode) {
   // INST (protocol 0 class instantiation) is outside the supported set.
   const std::string pickle = std::string("\x80\x02}(") + Unicode("a") + "i__main__\nFoo\nu.";
   const std::string path = WriteBytes("inst.pth", Zip({{"w/data.pkl", pickle}}));
-  ExpectDataError([&] { ReadStateDict(path); }, path, "unsupported pickle opcode INST (0x69)");
-  ExpectDataError([&] { ReadStateDict(path); }, path, "w/data.pkl offset 10");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(path); }, path, "unsupported pickle opcode INST (0x69)");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(path); }, path, "w/data.pkl offset 10");
   const std::string unknown = std::string("\x80\x02\xff.");
-  ExpectDataError([&] { ReadStateDict(Zip({{"w/data.pkl", unknown}}), "u"); }, "u", "unknown pickle opcode (0xff)");
-  ExpectDataError([&] { ReadStateDict(Zip({{"w/data.pkl", "\x80\x02}"}}), "nostop"); }, "nostop", "without STOP");
-  ExpectDataError([&] { ReadStateDict(Zip({{"w/data.pkl", "\x80\x02X\xff\xff\x00\x00ab."}}), "s"); }, "s",
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(Zip({{"w/data.pkl", unknown}}), "u"); }, "u", "unknown pickle opcode (0xff)");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(Zip({{"w/data.pkl", "\x80\x02}"}}), "nostop"); }, "nostop", "without STOP");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(Zip({{"w/data.pkl", "\x80\x02X\xff\xff\x00\x00ab."}}), "s"); }, "s",
                   "truncated pickle");
-  ExpectDataError([&] { ReadStateDict(Zip({{"w/data.pkl", "\x80\x02h\x05."}}), "m"); }, "m", "memo 5 is unset");
-  ExpectDataError([&] { ReadStateDict(Zip({{"w/data.pkl", "\x80\x02s."}}), "e"); }, "e", "empty stack");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(Zip({{"w/data.pkl", "\x80\x02h\x05."}}), "m"); }, "m", "memo 5 is unset");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(Zip({{"w/data.pkl", "\x80\x02s."}}), "e"); }, "e", "empty stack");
 }
 
 TEST(TorchArchive, RejectsMissingOrMismatchedStorage) {
   const std::string storage(16, '\x01');
   const std::string missing = WriteBytes("missing_storage.pth", Zip({{"x/data.pkl", TensorPickle(0, 4)}}));
-  ExpectDataError([&] { ReadStateDict(missing); }, missing, "no zip entry 'x/data/0'");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(missing); }, missing, "no zip entry 'x/data/0'");
   const auto short_storage = Zip({{"x/data.pkl", TensorPickle(0, 4)}, {"x/data/0", storage.substr(0, 12)}});
-  ExpectDataError([&] { ReadStateDict(short_storage, "short"); }, "short", "has 12 bytes");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(short_storage, "short"); }, "short", "has 12 bytes");
   const auto out_of_bounds = Zip({{"x/data.pkl", TensorPickle(2, 3)}, {"x/data/0", storage}});
-  ExpectDataError([&] { ReadStateDict(out_of_bounds, "oob"); }, "oob", "outside storage 0");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(out_of_bounds, "oob"); }, "oob", "outside storage 0");
 }
 
 TEST(TorchArchive, RejectsCorruptAndCompressedEntries) {
@@ -442,22 +429,22 @@ TEST(TorchArchive, RejectsCorruptAndCompressedEntries) {
   const size_t data_offset = zip.EntryData(1).data - bytes.data();
   std::vector<uint8_t> flipped = bytes;
   flipped[data_offset] ^= 0x40;
-  ExpectDataError([&] { ReadStateDict(flipped, "flip"); }, "flip", "CRC-32 mismatch");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(flipped, "flip"); }, "flip", "CRC-32 mismatch");
   // Mark the first central-directory entry (data.pkl) as deflated.
   std::vector<uint8_t> deflated = bytes;
   const uint8_t cd_signature[] = {'P', 'K', 1, 2};
   auto it = std::search(deflated.begin(), deflated.end(), cd_signature, cd_signature + 4);
   ASSERT_NE(it, deflated.end());
   it[10] = 8;
-  ExpectDataError([&] { ReadStateDict(deflated, "deflate"); }, "deflate", "compressed (method 8, deflate)");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(deflated, "deflate"); }, "deflate", "compressed (method 8, deflate)");
 }
 
 TEST(TorchArchive, UnknownGlobalsFailOnlyWhereTensorsAreNeeded) {
   const std::string storage(16, '\x01');
   // A quantized tensor rebuild function is not supported: the error names it.
   const auto quantized = Zip({{"x/data.pkl", TensorPickle(0, 4, "_rebuild_qtensor")}, {"x/data/0", storage}});
-  ExpectDataError([&] { ReadStateDict(quantized, "q"); }, "q", "torch._utils._rebuild_qtensor");
-  ExpectDataError([&] { ReadTensorDict(quantized, "q"); }, "q", "torch._utils._rebuild_qtensor");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(quantized, "q"); }, "q", "torch._utils._rebuild_qtensor");
+  testing::ExpectDataErrorFrom([&] { ReadTensorDict(quantized, "q"); }, "q", "torch._utils._rebuild_qtensor");
   // {'a': tensor, 'epoch': numpy scalar}: ReadTensorDict keeps the tensor and skips the scalar.
   std::string pickle = TensorPickle(0, 4);
   pickle.erase(pickle.size() - 2);  // drop SETITEMS STOP
@@ -466,7 +453,7 @@ TEST(TorchArchive, UnknownGlobalsFailOnlyWhereTensorsAreNeeded) {
   const NamedTensors t = ReadTensorDict(mixed, "mixed");
   ASSERT_EQ(t.size(), 1u);
   EXPECT_EQ(t[0].first, "a");
-  ExpectDataError([&] { ReadStateDict(mixed, "mixed"); }, "mixed", "no state dict found");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(mixed, "mixed"); }, "mixed", "no state dict found");
 }
 
 // Random corruption of the pickle must end in a DataError or a valid result, never a crash or
@@ -560,7 +547,7 @@ TEST(TorchArchive, RejectsOverlappingStorageEntries) {
   const std::string eocd = Str(0x06054b50) + u16(0) + u16(0) + u16(3) + u16(3) +
                            Str(static_cast<uint32_t>(cd.size())) + Str(cd_offset) + u16(0);
   bytes.insert(bytes.end(), eocd.begin(), eocd.end());
-  ExpectDataError([&] { ReadStateDict(bytes, "overlap"); }, "overlap", "storage entries overlap");
+  testing::ExpectDataErrorFrom([&] { ReadStateDict(bytes, "overlap"); }, "overlap", "storage entries overlap");
 }
 
 }  // namespace
