@@ -283,11 +283,7 @@ nlohmann::json BenchInput(const NetworkBenchFlags& f, mvs::IGEVMVS& net, const I
                   Median(wall.cost), Median(wall.reg), Median(wall.iteration), Median(wall.upsample),
                   gpu_peak.allocated_mib, gpu_peak.reserved_mib, peak);
     *table << line;
-    row["device"] = f.device_name;
-    row["stage_times_synchronised"] = false;
-    row["peak_gpu_allocated_mib"] = gpu_peak.allocated_mib;
-    row["peak_gpu_reserved_mib"] = gpu_peak.reserved_mib;
-    row["cuda"] = CudaSettings();
+    AddGpuRowFields(&row, f, gpu_peak, /*stages_synchronised=*/false);
     return row;
   }
   std::snprintf(line, sizeof(line), "| %dx%dx%d | %d | %.2f | %.2f | %.2f | %.2f | %.3f | %.2f | %.0f |\n", size.views,

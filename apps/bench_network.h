@@ -146,6 +146,17 @@ inline nlohmann::json ModeComparisonRow(const NetworkBenchFlags& f, const std::s
   return row;
 }
 
+// The CUDA fields of a main-table row: device, peaks, settings; whether the stage columns were
+// synchronised with the GPU.
+inline void AddGpuRowFields(nlohmann::json* row, const NetworkBenchFlags& f, const GpuPeak& peak,
+                            bool stages_synchronised) {
+  (*row)["device"] = f.device_name;
+  (*row)["stage_times_synchronised"] = stages_synchronised;
+  (*row)["peak_gpu_allocated_mib"] = peak.allocated_mib;
+  (*row)["peak_gpu_reserved_mib"] = peak.reserved_mib;
+  (*row)["cuda"] = CudaSettings();
+}
+
 // Prints the markdown table and writes the JSON rows when --json was given.
 inline void PrintBenchResults(const std::string& table, const nlohmann::json& rows, const std::string& json_path) {
   std::cout << table << std::flush;

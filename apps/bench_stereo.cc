@@ -270,11 +270,7 @@ nlohmann::json BenchConfiguration(const NetworkBenchFlags& f, stereo::IGEVStereo
                   Median(s.geo), Median(s.lookup) / iters, Median(s.update) / iters, Median(s.upsample),
                   gpu_peak.allocated_mib, gpu_peak.reserved_mib, peak);
     *table << line;
-    row["device"] = f.device_name;
-    row["stage_times_synchronised"] = true;
-    row["peak_gpu_allocated_mib"] = gpu_peak.allocated_mib;
-    row["peak_gpu_reserved_mib"] = gpu_peak.reserved_mib;
-    row["cuda"] = CudaSettings();
+    AddGpuRowFields(&row, f, gpu_peak, /*stages_synchronised=*/true);
     return row;
   }
   std::snprintf(line, sizeof(line),

@@ -87,6 +87,16 @@ void AddFlags(CLI::App* app, SynthFlags* f) {
   app->add_flag("--overwrite", f->overwrite, "re-render scenes that are already finished");
 }
 
+// The renderer, texture and camera-effect flags the data sets share.
+template <class SetOptions>
+void ApplyRenderingFlags(const SynthFlags& f, SetOptions* o) {
+  if (f.supersample > 0) o->render.supersample = f.supersample;
+  o->render.shadows = !f.no_shadows;
+  o->textures.texture_dir = f.texture_dir;
+  o->textures.photo_probability = f.photo_probability;
+  if (f.no_effects) o->effects = CameraEffectsOptions::None();
+}
+
 void RenderDemo(const SynthFlags& f) {
   DemoSceneOptions options;
   options.output_dir = f.output_dir;
@@ -117,11 +127,7 @@ void RenderMultiBaseline(const SynthFlags& f) {
   }
   options.mvs.scene.min_walls = f.min_walls;
   options.mvs.scene.max_walls = std::max(options.mvs.scene.max_walls, f.min_walls);
-  if (f.supersample > 0) options.mvs.render.supersample = f.supersample;
-  options.mvs.render.shadows = !f.no_shadows;
-  options.mvs.textures.texture_dir = f.texture_dir;
-  options.mvs.textures.photo_probability = f.photo_probability;
-  if (f.no_effects) options.mvs.effects = CameraEffectsOptions::None();
+  ApplyRenderingFlags(f, &options.mvs);
   options.overwrite = f.overwrite;
   GenerateMultiBaselineSet(options);
   std::cout << "Multi-baseline sets written to " << f.output_dir << "\n";
@@ -150,11 +156,7 @@ void RenderMvs(const SynthFlags& f) {
     options.authors_depth_layout = false;
     options.depth_folder = "Depths";
   }
-  if (f.supersample > 0) options.render.supersample = f.supersample;
-  options.render.shadows = !f.no_shadows;
-  options.textures.texture_dir = f.texture_dir;
-  options.textures.photo_probability = f.photo_probability;
-  if (f.no_effects) options.effects = CameraEffectsOptions::None();
+  ApplyRenderingFlags(f, &options);
   options.overwrite = f.overwrite;
   GenerateMvsSet(options);
   std::cout << "MVS set written to " << f.output_dir << "\n";
@@ -173,11 +175,8 @@ void RenderStereo(const SynthFlags& f) {
   options.min_max_disparity = f.min_disp;
   options.max_max_disparity = f.max_disp;
   options.scene.max_slanted_planes = f.slanted_planes;
-  options.render.supersample = f.supersample > 0 ? f.supersample : 2;
-  options.render.shadows = !f.no_shadows;
-  options.textures.texture_dir = f.texture_dir;
-  options.textures.photo_probability = f.photo_probability;
-  if (f.no_effects) options.effects = CameraEffectsOptions::None();
+  options.render.supersample = 2;  // unless --supersample
+  ApplyRenderingFlags(f, &options);
   options.overwrite = f.overwrite;
   GenerateStereoSet(options);
   std::cout << "Stereo set written to " << f.output_dir << "\n";
