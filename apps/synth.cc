@@ -87,6 +87,18 @@ void AddFlags(CLI::App* app, SynthFlags* f) {
   app->add_flag("--overwrite", f->overwrite, "re-render scenes that are already finished");
 }
 
+// The set's size, seed and output flags (a set of scenes: mvs, mvs-test, multibaseline, stereo).
+template <class SetOptions>
+void ApplySetFlags(const SynthFlags& f, SetOptions* o) {
+  o->output_dir = f.output_dir;
+  o->num_scenes = f.num_scenes;
+  o->first_scene = f.first_scene;
+  if (f.width > 0) o->width = f.width;
+  if (f.height > 0) o->height = f.height;
+  o->seed = f.seed;
+  o->overwrite = f.overwrite;
+}
+
 // The renderer, texture and camera-effect flags the data sets share.
 template <class SetOptions>
 void ApplyRenderingFlags(const SynthFlags& f, SetOptions* o) {
@@ -114,13 +126,8 @@ void RenderDemo(const SynthFlags& f) {
 
 void RenderMultiBaseline(const SynthFlags& f) {
   MultiBaselineSetOptions options;
-  options.output_dir = f.output_dir;
-  options.num_scenes = f.num_scenes;
-  options.first_scene = f.first_scene;
+  ApplySetFlags(f, &options);
   if (f.views > 0) options.num_views = f.views;
-  if (f.width > 0) options.width = f.width;
-  if (f.height > 0) options.height = f.height;
-  options.seed = f.seed;
   if (f.step_disparity.size() == 2) {
     options.min_max_disparity = f.step_disparity[0];
     options.max_max_disparity = f.step_disparity[1];
@@ -128,21 +135,15 @@ void RenderMultiBaseline(const SynthFlags& f) {
   options.mvs.scene.min_walls = f.min_walls;
   options.mvs.scene.max_walls = std::max(options.mvs.scene.max_walls, f.min_walls);
   ApplyRenderingFlags(f, &options.mvs);
-  options.overwrite = f.overwrite;
   GenerateMultiBaselineSet(options);
   std::cout << "Multi-baseline sets written to " << f.output_dir << "\n";
 }
 
 void RenderMvs(const SynthFlags& f) {
   MvsSetOptions options;
-  options.output_dir = f.output_dir;
+  ApplySetFlags(f, &options);
   options.layout = f.kind == "mvs" ? MvsLayout::kTrain : MvsLayout::kTest;
-  options.num_scenes = f.num_scenes;
-  options.first_scene = f.first_scene;
   if (f.views > 0) options.num_views = f.views;
-  if (f.width > 0) options.width = f.width;
-  if (f.height > 0) options.height = f.height;
-  options.seed = f.seed;
   options.num_lights = f.lights;
   options.scene.min_walls = f.min_walls;
   options.scene.max_walls = std::max(options.scene.max_walls, f.min_walls);
@@ -157,27 +158,20 @@ void RenderMvs(const SynthFlags& f) {
     options.depth_folder = "Depths";
   }
   ApplyRenderingFlags(f, &options);
-  options.overwrite = f.overwrite;
   GenerateMvsSet(options);
   std::cout << "MVS set written to " << f.output_dir << "\n";
 }
 
 void RenderStereo(const SynthFlags& f) {
   StereoSetOptions options;
-  options.output_dir = f.output_dir;
+  ApplySetFlags(f, &options);
   options.split = f.split;
-  options.num_scenes = f.num_scenes;
-  options.first_scene = f.first_scene;
   options.frames_per_scene = f.frames;
-  if (f.width > 0) options.width = f.width;
-  if (f.height > 0) options.height = f.height;
-  options.seed = f.seed;
   options.min_max_disparity = f.min_disp;
   options.max_max_disparity = f.max_disp;
   options.scene.max_slanted_planes = f.slanted_planes;
   options.render.supersample = 2;  // unless --supersample
   ApplyRenderingFlags(f, &options);
-  options.overwrite = f.overwrite;
   GenerateStereoSet(options);
   std::cout << "Stereo set written to " << f.output_dir << "\n";
 }
