@@ -10,8 +10,10 @@
 #   STAGE=2 scripts/train_mvs_model.sh W     # 1,200 steps from stage 1, 5 views
 #   STAGE=3 THREADS=1 scripts/train_mvs_model.sh W   # 700 steps from stage 2, rows of cameras, stereo layers
 #   STAGE=4 scripts/train_mvs_model.sh W     # 1,500 steps from stage 3, more photographs, more rows
-#   STAGE=5 scripts/train_mvs_model.sh W     # 1,000 steps from stage 4 on 300 new scans, photographs only
-#   build/bin/igev_train export --in W/run_stage5/checkpoints/step_0001000.ckpt --out data/models/igev_mvs.ckpt --fp16
+#   build/bin/igev_train export --in W/run_stage4/checkpoints/step_0001500.ckpt --out data/models/igev_mvs.ckpt --fp16
+# STAGE=5 (1,000 steps from the shipped file on 300 new scans whose textures are all photographs) is a
+# measured continuation, not the shipped file (docs/benchmarks.md: it gains on held-out synthetic scans,
+# not on tsukuba).
 # Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5),
 # STAGE=3 stage 2's (commit 85c6cd7), STAGE=4 stage 3's (commit ced4094) and STAGE=5 stage 4's (commit d761942).
 # Stage 1 ran before this script existed and its render seed was not recorded: STAGE=1 renders
@@ -25,12 +27,12 @@
 # (--warm-start) and widens each sample's depth range by up to half its span (--range-widening 0.5).
 # Stage 4 renders 200 more walled scans (seed 2060), 80% of them rows (--linear-rigs 0.8) and 80%
 # of the textures photographs (--photo-probability 0.8, against 0.5 before), and trains on them from
-# stage 3's file at peak lr 1e-4 with the range widening of stage 3. Stage 5 does the same on 300 new
-# walled scans (seed 2070) whose textures are all photographs (--photo-probability 1).
+# stage 3's file at peak lr 1e-4 with the range widening of stage 3. Stage 5 does the same from the
+# shipped file on 300 new walled scans (seed 2070) whose textures are all photographs (--photo-probability 1).
 # Stages 1 and 2 validate on 4 held-out scans with walls (seed 12346), stages 3 to 5 on 4 held-out rows
 # (seed 12347); the model card also evaluates on 4 open ones (seed 12345). None is trained on.
 #
-# Environment: STAGE (1-5, default 5), STEPS (total steps, the one-cycle spans STEPS + 100;
+# Environment: STAGE (1-5, default 4), STEPS (total steps, the one-cycle spans STEPS + 100;
 # default 2000, 1200, 700, 1500 and 1000), INIT (start from these weights with a fresh optimiser; default in
 # stages 2 and 3: the file the stage before shipped, see above; ignored once the run has a checkpoint),
 # SEED (training seed, default 666, 2027, 2052, 2061 and 2071), THREADS (default 1; the shipped stage 3 ran with 2;
@@ -44,7 +46,7 @@ INIT=${INIT:+$(realpath -m "$INIT")}
 cd "$(dirname "$0")/.."
 BIN=$(realpath -m "${BIN:-build/bin}")
 THREADS=${THREADS:-1}
-STAGE=${STAGE:-5}
+STAGE=${STAGE:-4}
 case "$STAGE" in
   1) STEPS=${STEPS:-2000}; SEED=${SEED:-666}; views=3
      scans=(--num-scenes 60 --seed 0); train_set=mvs_open ;;
