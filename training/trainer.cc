@@ -168,8 +168,6 @@ void TrainOptions::Check() const {
   THROW_CHECK(warm_start_prefixes.empty() || !warm_start.empty()) << "TrainOptions: warm_start_prefixes without warm_start";
   // Measured: LibTorch 1.13's CPU backward has no bfloat16 kernel for ReLU6 (the MobileNetV2
   // backbone): "hardshrink_backward_cpu not implemented for 'BFloat16'".
-  THROW_CHECK(!bf16 || device != "cpu")
-      << "--bf16 training is CUDA-only: LibTorch 1.13 has no bfloat16 CPU backward for ReLU6 (hardtanh)";
   THROW_CHECK(crop_height % 32 == 0 && crop_width % 32 == 0 && crop_height >= 0 && crop_width >= 0)
       << "TrainOptions: crop " << crop_height << "x" << crop_width << " must be multiples of 32";
   THROW_CHECK(schedule_steps == 0 || schedule_steps >= steps)

@@ -70,8 +70,7 @@ struct TrainOptions {
   int val_iterations = 32;     // GRU iterations at validation (evaluate_*.py 32)
   std::string device = "cpu";  // cpu | cuda | cuda:N
   int threads = 0;             // intra-op threads (0 = all cores)
-  bool bf16 = false;           // bfloat16 autocast of the network's forward; CUDA only (LibTorch 1.13
-                               // has no bfloat16 CPU backward of ReLU6)
+  bool bf16 = false;           // bfloat16 autocast of the network's forward (CPU: AVX512-BF16 CPUs)
   uint64_t seed = 666;         // train_stereo.py: torch.manual_seed(666)
   int log_every = 1;           // steps between progress lines
   bool eval_only = false;      // no training: evaluate the weights (init_weights, or resume) on

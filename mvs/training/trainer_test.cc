@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <opencv2/imgproc.hpp>
 
 #include <filesystem>
@@ -149,6 +151,22 @@ TEST(Trainer, StepsOnAFixedSampleReduceTheLoss) {
     losses.push_back(out.loss.item<double>());
   }
   EXPECT_LT(losses.back(), 0.8 * losses.front()) << "loss " << losses.front() << " -> " << losses.back();
+}
+
+// bfloat16 CPU autocast trains (LibTorch 1.13 has no bf16 CPU backward of hardtanh, so ReLU6 runs
+// as clamp there) and its first loss, before any update, stays close to float32's.
+TEST(Trainer, Bf16AutocastOnCpuTrainsLikeFloat32) {
+  TrainOptions fp32 = TinyOptions(testing::CreateTestDir("fp32_step"));
+  fp32.steps = 1;
+  TrainOptions bf16 = TinyOptions(testing::CreateTestDir("bf16_step"));
+  bf16.steps = 1;
+  bf16.bf16 = true;
+  const TrainSummary a = RunTraining(fp32, MakeMvsTask);
+  const TrainSummary b = RunTraining(bf16, MakeMvsTask);
+  ASSERT_EQ(b.last_step, 1);
+  ASSERT_TRUE(std::isfinite(b.last_loss));
+  EXPECT_NEAR(b.last_loss, a.last_loss, 0.1 * a.last_loss);
+  EXPECT_NE(b.last_loss, a.last_loss) << "the bf16 run did not run in bfloat16";
 }
 
 TEST(Trainer, CheckpointLoadsBackStrictlyAndBitExactly) {

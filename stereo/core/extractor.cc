@@ -18,7 +18,12 @@ std::string StemActivationName(StemActivation activation) {
 
 namespace {
 
-torch::Tensor Relu6_(torch::Tensor x) { return InPlaceAllowed() ? torch::hardtanh_(x, 0.0, 6.0) : torch::hardtanh(x, 0.0, 6.0); }
+torch::Tensor Relu6_(torch::Tensor x) {
+  // LibTorch 1.13 has no bfloat16 CPU backward for hardtanh: under CPU autocast with autograd the
+  // same function runs as clamp (equal forward; the gradient differs only at exactly 0 and 6).
+  if (x.scalar_type() == torch::kBFloat16 && torch::GradMode::is_enabled()) return torch::clamp(x, 0.0, 6.0);
+  return InPlaceAllowed() ? torch::hardtanh_(x, 0.0, 6.0) : torch::hardtanh(x, 0.0, 6.0);
+}
 
 nn::Conv2d PointwiseConv(int64_t in, int64_t out) { return nn::Conv2d(nn::Conv2dOptions(in, out, 1).bias(false)); }
 nn::Conv2d DepthwiseConv(int64_t channels, int64_t stride) {
