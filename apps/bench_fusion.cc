@@ -43,6 +43,9 @@ namespace {
 
 using namespace igev;
 
+// Sources per reference view (the dynamic filter's maximum), from sources.txt's nearest centres.
+constexpr int kSourcesPerView = 10;
+
 // The first `num_views` views of the generated scene as a fusion input (sources among them only).
 fusion::FusionInput LoadInput(const std::string& dir, int num_views, int width, int height, int num_sources) {
   fusion::FusionInput input;
@@ -116,7 +119,7 @@ int main(int argc, char** argv) {
     options.num_threads = threads;
     if (child_views > 0) {
       SetLogLevel(LogLevel::kWarning);
-      const fusion::FusionInput input = LoadInput(scene.dir, child_views, scene.width, scene.height, scene.num_sources);
+      const fusion::FusionInput input = LoadInput(scene.dir, child_views, scene.width, scene.height, kSourcesPerView);
       const std::string out = JoinPath(scene.dir, "out_" + std::to_string(child_views));
       const auto start = std::chrono::steady_clock::now();
       const fusion::FusionSummary summary = fusion::RunFusion(input, options, out);

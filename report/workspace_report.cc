@@ -247,11 +247,12 @@ WorkspaceInputs ReadInputs(const WorkspaceReportOptions& options, std::vector<st
 }
 
 // Registered images in the model's name order, then views only the depth summary knows; each with
-// its depth and fusion summary entries. `index` maps a name to its entry.
-std::vector<WorkspaceView> CollectViews(const WorkspaceInputs& in, std::map<std::string, size_t>* index) {
+// its depth and fusion summary entries.
+std::vector<WorkspaceView> CollectViews(const WorkspaceInputs& in) {
   std::vector<WorkspaceView> views;
+  std::map<std::string, size_t> index;  // name -> entry
   const auto add = [&](const std::string& name, const io::Image* image) {
-    (*index)[name] = views.size();
+    index[name] = views.size();
     WorkspaceView& view = views.emplace_back();
     view.name = name;
     view.image = image;
@@ -267,15 +268,15 @@ std::vector<WorkspaceView> CollectViews(const WorkspaceInputs& in, std::map<std:
     for (const json& v : depth["views"]) {
       const std::string name = Str(v, "name");
       if (name.empty()) continue;
-      if (!index->count(name)) add(name, nullptr);
-      views[index->at(name)].depth = v;
+      if (!index.count(name)) add(name, nullptr);
+      views[index.at(name)].depth = v;
     }
   }
   const json& fusion = in.fusion_summary;
   if (fusion.is_object() && fusion.contains("views") && fusion["views"].is_array()) {
     for (const json& v : fusion["views"]) {
-      const auto it = index->find(Str(v, "name"));
-      if (it != index->end()) views[it->second].fusion = v;
+      const auto it = index.find(Str(v, "name"));
+      if (it != index.end()) views[it->second].fusion = v;
     }
   }
   return views;
@@ -384,8 +385,7 @@ json FrustumCorners(const io::Image& image, const io::Camera& cam, double depth)
 }
 
 // COLMAP's sparse points and the cameras as frusta; the up direction and the opening view.
-void AddModel(const WorkspaceInputs& in, const std::map<std::string, size_t>& view_index,
-              std::vector<WorkspaceView>* views, SceneWriter* w) {
+void AddModel(const WorkspaceInputs& in, std::vector<WorkspaceView>* views, SceneWriter* w) {
   if (!in.has_model) return;
   const io::SparseModel& model = in.model;
   std::vector<Eigen::Vector3f> points;
@@ -418,7 +418,8 @@ void AddModel(const WorkspaceInputs& in, const std::map<std::string, size_t>& vi
       distances.empty() ? w->radius * 0.1 : std::max(distances[distances.size() / 2] * 0.1, 1e-6);
   Eigen::Vector3d up = Eigen::Vector3d::Zero();
   std::vector<json>& cameras = w->scene->cameras;
-  for (WorkspaceView& v : *views) {
+  for (size_t i = 0; i < views->size(); ++i) {
+    WorkspaceView& v = (*views)[i];
     if (!v.image) continue;
     const auto cam_it = model.cameras.find(v.image->camera_id);
     if (cam_it == model.cameras.end()) continue;
@@ -429,7 +430,7 @@ void AddModel(const WorkspaceInputs& in, const std::map<std::string, size_t>& vi
                        {"center", Vec(v.image->ProjectionCenter())},
                        {"corners", FrustumCorners(*v.image, cam_it->second, frustum)},
                        {"image", FileExists(image_file) ? UrlPath("images/" + v.name) : ""},
-                       {"view", view_index.at(v.name)}});
+                       {"view", i}});
   }
   json& scene = w->scene->scene;
   if (up.norm() > 0) scene["up"] = Vec(up.normalized());
@@ -503,8 +504,7 @@ ReportResult WriteWorkspaceReport(const WorkspaceReportOptions& options) {
   const auto timer_start = std::chrono::steady_clock::now();
 
   const WorkspaceInputs in = ReadInputs(options, &result.notes);
-  std::map<std::string, size_t> view_index;
-  std::vector<WorkspaceView> views = CollectViews(in, &view_index);
+  std::vector<WorkspaceView> views = CollectViews(in);
   result.num_views = views.size();
 
   // The 3-D scene: assets, clouds, cameras, mesh.
@@ -521,7 +521,7 @@ ReportResult WriteWorkspaceReport(const WorkspaceReportOptions& options) {
   SceneWriter writer{options, &scene, &result, &written};
   AddFusedCloud(views, &writer);
   AddErrorCloud(in, &writer);
-  AddModel(in, view_index, &views, &writer);
+  AddModel(in, &views, &writer);
   scene.scene["center"] = Vec(writer.center);
   scene.scene["radius"] = writer.radius;
   scene.scene["cameras"] = scene.cameras;

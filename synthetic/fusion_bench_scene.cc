@@ -17,12 +17,11 @@
 #include "io/base/file_util.h"
 #include "io/depth_io.h"
 #include "io/image_io.h"
+#include "synthetic/camera.h"
 
 namespace igev::synthetic {
 namespace {
 
-// World-to-camera transform of a camera at `eye` looking at `target` (x right = forward x world z,
-// y down, z forward); kept apart from camera.h's LookAt so that the benchmark's inputs stay as they were.
 struct Sphere {
   Eigen::Vector3d center;
   double radius;
@@ -37,20 +36,6 @@ const std::vector<Sphere>& Spheres() {
       {{-0.6, 0.9, 0.2}, 0.2, {0.8, 0.8, 0.2}},
   };
   return spheres;
-}
-
-Eigen::Matrix4d WorldToCamera(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
-  const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
-  const Eigen::Vector3d y = z.cross(x);
-  Eigen::Matrix3d R;
-  R.row(0) = x.transpose();
-  R.row(1) = y.transpose();
-  R.row(2) = z.transpose();
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = R;
-  T.topRightCorner<3, 1>() = -R * eye;
-  return T;
 }
 
 // Nearest hit of the ray o + s d (s > 0) with the plane and the spheres: distance and colour.
@@ -104,7 +89,7 @@ void GenerateFusionBenchScene(const FusionBenchSceneOptions& options) {
     const double radius = 3.5;
     centers[i] = Eigen::Vector3d(radius * std::cos(elevation) * std::cos(azimuth),
                                  radius * std::cos(elevation) * std::sin(azimuth), radius * std::sin(elevation));
-    poses[i] = WorldToCamera(centers[i], Eigen::Vector3d(0, 0, 0.3));
+    poses[i] = LookAt(centers[i], Eigen::Vector3d(0, 0, 0.3), Eigen::Vector3d::UnitZ());
   }
   std::ofstream cams(JoinPath(options.dir, "cams.txt"));
   cams.precision(17);

@@ -16,7 +16,6 @@ struct FusionBenchSceneOptions {
   int num_views = 500;
   int width = 160;
   int height = 128;
-  int num_sources = 10;  // read by the benchmark's loader, not by the generator
 };
 
 void GenerateFusionBenchScene(const FusionBenchSceneOptions& options);

@@ -353,7 +353,8 @@ std::vector<int64_t> BatchIndices(const TrainOptions& options, int64_t step, int
 }
 
 // Forward, backward, gradient clipping and the update of one step (0-based `step`); a non-finite
-// loss or gradient norm skips the update. Fills loss, metric and grad_norm of the record.
+// loss or gradient norm skips the update. Fills loss, metric and grad_norm of the record; the
+// caller adds the step, the learning rate and the times.
 StepRecord OptimiserStep(TrainTask& task, AdamW* optimizer, const std::vector<int64_t>& indices,
                          const TrainOptions& options, int64_t step) {
   task.SetTrainMode();
@@ -445,14 +446,18 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
     Timer step_timer;
     const double lr = ScheduledLearningRate(schedule, options.lr_schedule, step, steps_per_epoch);
     optimizer.set_lr(lr);
-    const StepRecord r = OptimiserStep(*task, &optimizer, BatchIndices(options, step, steps_per_epoch, task->train_size()),
-                                       options, step);
+    StepRecord r = OptimiserStep(*task, &optimizer, BatchIndices(options, step, steps_per_epoch, task->train_size()),
+                                 options, step);
     ++step;
     last_loss = r.loss;
     const double seconds = step_timer.ElapsedSeconds();
     elapsed += seconds;
     recent = recent == 0 ? seconds : 0.9 * recent + 0.1 * seconds;
-    log.Add(StepRecord{step, r.loss, r.metric, lr, r.grad_norm, seconds, elapsed});
+    r.step = step;
+    r.lr = lr;
+    r.seconds = seconds;
+    r.elapsed = elapsed;
+    log.Add(r);
     if (step % options.log_every == 0 || step == options.steps) {
       LOG_INFO << "step " << step << "/" << options.steps << " loss " << Fixed(r.loss, 4) << " " << task->metric_name()
                << " " << Fixed(r.metric, 4) << " lr " << std::setprecision(3) << lr << " |g| "
