@@ -29,6 +29,9 @@ PACKAGES=(
   mypaint-data-extras     # paper/canvas textures, CC0-1.0
   mate-backgrounds        # nature photographs, GPL-2+ (Ubuntu-Mate-* files CC-BY-SA-4.0)
   colobot-common-textures # game terrain textures, GPL-3+
+  plasma-workspace-wallpapers  # KDE wallpapers (photographs and art), GPL-2+: the wide bank only
+  ukui-wallpapers         # desktop photographs, CC-BY-SA-3.0: the wide bank only
+  lomiri-wallpapers       # two wallpapers, CC-BY-SA / CC-BY / CC0: the wide bank only
 )
 
 missing=()
