@@ -18,6 +18,8 @@ igev_add_executable(NAME igev_bench_dtu_eval SRCS bench_dtu_eval.cc
 # igev_eval_cloud: a point cloud against a ground-truth cloud (eval/cloud_eval.h): precision, recall and
 # F-score at distance thresholds, accuracy and completeness.
 igev_add_executable(NAME igev_eval_cloud SRCS eval_cloud.cc LINK_LIBS igev_eval igev_app_common)
+# igev_eval_depth: depth maps against ground-truth depth maps (eval/depth_map_eval.h): relative error per view.
+igev_add_executable(NAME igev_eval_depth SRCS eval_depth.cc LINK_LIBS igev_eval igev_app_common)
 
 # igev_fuse: depth-map fusion on a DTU-layout scan or an igev_mvs workspace (igev_mvs_scene: the
 # torch-free scene loading of `igev_mvs fuse`).
