@@ -5,16 +5,16 @@
 #
 #   scripts/train_mvs_model.sh WORK [extra igev_train arguments]
 #
-# The shipped model is four runs (model card), each from the float16 export of the one before:
+# The shipped model is five runs (model card), each from the float16 export of the one before:
 #   STAGE=1 scripts/train_mvs_model.sh W     # 2,000 steps from scratch, 3 views
 #   STAGE=2 scripts/train_mvs_model.sh W     # 1,200 steps from stage 1, 5 views
 #   STAGE=3 THREADS=1 scripts/train_mvs_model.sh W   # 700 steps from stage 2, rows of cameras, stereo layers
 #   STAGE=4 scripts/train_mvs_model.sh W     # 1,500 steps from stage 3, more photographs, more rows
-#   build/bin/igev_train export --in W/run_stage4/checkpoints/step_0001500.ckpt --out data/models/igev_mvs.ckpt --fp16
-# STAGE=5 (1,000 steps from the shipped file on 300 new scans whose textures are all photographs) is a
-# measured continuation, not the shipped file (docs/benchmarks.md: it gains on held-out synthetic scans,
-# not on tsukuba). STAGE=6 (1,500 steps from the shipped file in bfloat16, on 300 new scans textured from the
-# wide bank of scripts/lib/texture_bank.sh, 211 photographs) measures a wider variety of appearance.
+#   STAGE=6 scripts/train_mvs_model.sh W     # 1,500 steps from stage 4 in bfloat16, the wide texture bank
+#   build/bin/igev_train export --in W/run_stage6/checkpoints/step_0001500.ckpt --out data/models/igev_mvs.ckpt --fp16
+# STAGE=5 (1,000 steps from stage 4's file on 300 new scans whose textures are all photographs) is a
+# measured continuation, not shipped (docs/benchmarks.md: it gains on held-out synthetic scans, not on
+# tsukuba). STAGE=6 renders its 300 scans from the wide bank of scripts/lib/texture_bank.sh (211 images).
 # Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5),
 # STAGE=3 stage 2's (commit 85c6cd7), STAGE=4 stage 3's (commit ced4094) and STAGES 5 and 6 stage 4's (commit d761942).
 # Stage 1 ran before this script existed and its render seed was not recorded: STAGE=1 renders
@@ -28,8 +28,9 @@
 # (--warm-start) and widens each sample's depth range by up to half its span (--range-widening 0.5).
 # Stage 4 renders 200 more walled scans (seed 2060), 80% of them rows (--linear-rigs 0.8) and 80%
 # of the textures photographs (--photo-probability 0.8, against 0.5 before), and trains on them from
-# stage 3's file at peak lr 1e-4 with the range widening of stage 3. Stage 5 does the same from the
-# shipped file on 300 new walled scans (seed 2070) whose textures are all photographs (--photo-probability 1).
+# stage 3's file at peak lr 1e-4 with the range widening of stage 3. Stage 5 does the same from
+# stage 4's file on 300 new walled scans (seed 2070) whose textures are all photographs (--photo-probability 1);
+# stage 6 from stage 4's file on 300 new walled scans (seed 2080, 90% photographs of the wide bank) in bfloat16.
 # Stages 1 and 2 validate on 4 held-out scans with walls (seed 12346), stages 3 to 6 on 4 held-out rows
 # (seed 12347); the model card also evaluates on 4 open ones (seed 12345). None is trained on.
 #
