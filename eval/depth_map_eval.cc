@@ -39,23 +39,32 @@ std::string ThresholdLabel(double t) {
   return s.str();
 }
 
+// {"0.5%": share, ...}: one share per relative threshold.
+nlohmann::json SharesByThreshold(const std::vector<double>& shares, const std::vector<double>& thresholds) {
+  nlohmann::json j = nlohmann::json::object();
+  for (size_t i = 0; i < shares.size(); ++i) j[ThresholdLabel(thresholds[i])] = shares[i];
+  return j;
+}
+
 nlohmann::json ScoreJson(const DepthMapScore& score, const DepthMapEvalOptions& options) {
   nlohmann::json j = {{"view", score.name},
                       {"ground_truth_pixels", score.num_ground_truth},
                       {"predicted_pixels", score.num_predicted},
-                      {"abs_rel", score.abs_rel}};
-  nlohmann::json within = nlohmann::json::object();
-  for (size_t i = 0; i < score.within.size(); ++i) within[ThresholdLabel(options.relative_thresholds[i])] = score.within[i];
-  j["within"] = within;
+                      {"abs_rel", score.abs_rel},
+                      {"within", SharesByThreshold(score.within, options.relative_thresholds)}};
   if (!score.confident_within.empty()) {
     j["confident_pixels"] = score.num_confident;
-    nlohmann::json kept = nlohmann::json::object();
-    for (size_t i = 0; i < score.confident_within.size(); ++i) {
-      kept[ThresholdLabel(options.relative_thresholds[i])] = score.confident_within[i];
-    }
-    j["confident_within"] = kept;
+    j["confident_within"] = SharesByThreshold(score.confident_within, options.relative_thresholds);
   }
   return j;
+}
+
+// The table rows: every view, then the pooled row.
+std::vector<const DepthMapScore*> ReportRows(const DepthMapEvalReport& report) {
+  std::vector<const DepthMapScore*> rows;
+  for (const DepthMapScore& v : report.views) rows.push_back(&v);
+  rows.push_back(&report.pooled);
+  return rows;
 }
 
 // Map files of a folder (PFM or COLMAP .bin), sorted by name.
@@ -208,10 +217,7 @@ std::string DepthMapReportMarkdown(const DepthMapEvalReport& report) {
   const size_t columns = o.relative_thresholds.size() * (o.min_confidence > 0 ? 2 : 1) + (o.min_confidence > 0);
   for (size_t i = 0; i < columns; ++i) md << "---|";
   md << "\n";
-  std::vector<const DepthMapScore*> rows;
-  for (const DepthMapScore& v : report.views) rows.push_back(&v);
-  rows.push_back(&report.pooled);
-  for (const DepthMapScore* s : rows) {
+  for (const DepthMapScore* s : ReportRows(report)) {
     const double n = std::max<size_t>(s->num_ground_truth, 1);
     md << "| " << (s == &report.pooled ? "**pooled**" : s->name) << " | " << s->num_ground_truth << " | "
        << Percent(s->num_predicted / n) << " | " << std::fixed << std::setprecision(4) << s->abs_rel << " |";
@@ -237,10 +243,7 @@ void WriteDepthMapReport(const DepthMapEvalReport& report, const std::string& ou
   }
   csv << "\n" << std::setprecision(6);
   nlohmann::json views = nlohmann::json::array();
-  std::vector<const DepthMapScore*> rows;
-  for (const DepthMapScore& v : report.views) rows.push_back(&v);
-  rows.push_back(&report.pooled);
-  for (const DepthMapScore* s : rows) {
+  for (const DepthMapScore* s : ReportRows(report)) {
     csv << s->name << "," << s->num_ground_truth << "," << s->num_predicted << "," << s->abs_rel;
     for (double w : s->within) csv << "," << w;
     if (o.min_confidence > 0) {

@@ -102,9 +102,9 @@ if [ "$STAGE" = 6 ]; then
   make_wide_texture_bank "$train_tex"
 fi
 
-common=(--kind mvs --width 320 --height 256 --texture-dir "$TEX")
-"$BIN/igev_synth" --kind mvs --width 320 --height 256 --texture-dir "$train_tex" --out "$WORK/$train_set" \
-  "${scans[@]}" --lights 3
+render=(--kind mvs --width 320 --height 256)
+common=("${render[@]}" --texture-dir "$TEX")
+"$BIN/igev_synth" "${render[@]}" --texture-dir "$train_tex" --out "$WORK/$train_set" "${scans[@]}" --lights 3
 "$BIN/igev_synth" "${common[@]}" --out "$WORK/mvs_val_walls" --num-scenes 4 --seed 12346 --min-walls 3 --lights 1
 "$BIN/igev_synth" "${common[@]}" --out "$WORK/mvs_val_open" --num-scenes 4 --seed 12345 --lights 1
 "$BIN/igev_synth" "${common[@]}" --out "$WORK/mvs_val_rows" --num-scenes 4 --seed 12347 --min-walls 3 --linear-rigs 1 --lights 1
