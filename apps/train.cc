@@ -65,6 +65,9 @@ void AddTrainOptions(CLI::App* cmd, igev::training::TrainOptions* o, std::string
   cmd->add_option("--device", o->device, "cpu | cuda | cuda:N");
   cmd->add_option("--threads", o->threads, "intra-op threads (0 = all cores)");
   cmd->add_flag("--bf16", o->bf16, "bfloat16 autocast of the forward pass");
+  cmd->add_flag("!--no-prefetch", o->prefetch,
+                "load each batch in the step that uses it (default: the next batch loads on a second "
+                "thread during the step)");
   cmd->add_option("--seed", o->seed, "random seed (data order, augmentation, initial weights)");
   cmd->add_option("--log-every", o->log_every, "steps between progress lines");
   cmd->add_flag("--eval", o->eval_only,

@@ -16,7 +16,8 @@
 # measured continuation, not shipped (docs/benchmarks.md: it gains on held-out synthetic scans, not on
 # tsukuba). STAGE=6 renders its 300 scans from the wide bank of scripts/lib/texture_bank.sh (211 images).
 # Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5),
-# STAGE=3 stage 2's (commit 85c6cd7), STAGE=4 stage 3's (commit ced4094) and STAGES 5 and 6 stage 4's (commit d761942).
+# STAGE=3 stage 2's (commit 85c6cd7), STAGE=4 stage 3's (commit ced4094), STAGES 5 and 6 stage 4's (commit d761942)
+# and STAGE=7 stage 6's (commit 74c7223).
 # Stage 1 ran before this script existed and its render seed was not recorded: STAGE=1 renders
 # 60 scans of seed 0 with the settings it had (320x256, 16 views, 3 lights, 0-2 backdrop walls), so
 # it reproduces the recipe, not the bytes. Stage 2 trains on 100 new scans (seed 2027) that have
@@ -30,14 +31,15 @@
 # of the textures photographs (--photo-probability 0.8, against 0.5 before), and trains on them from
 # stage 3's file at peak lr 1e-4 with the range widening of stage 3. Stage 5 does the same from
 # stage 4's file on 300 new walled scans (seed 2070) whose textures are all photographs (--photo-probability 1);
-# stage 6 from stage 4's file on 300 new walled scans (seed 2080, 90% photographs of the wide bank) in bfloat16.
+# stage 6 from stage 4's file on 300 new walled scans (seed 2080, 90% photographs of the wide bank) in bfloat16;
+# stage 7, 1,200 steps from the five-run file (commit 74c7223) on 240 more scans of that kind (seed 2090).
 # Stages 1 and 2 validate on 4 held-out scans with walls (seed 12346), stages 3 to 6 on 4 held-out rows
 # (seed 12347); the model card also evaluates on 4 open ones (seed 12345). None is trained on.
 #
-# Environment: STAGE (1-6, default 4), STEPS (total steps, the one-cycle spans STEPS + 100;
-# default 2000, 1200, 700, 1500, 1000 and 1500), INIT (start from these weights with a fresh optimiser; default in
-# stages 2 and 3: the file the stage before shipped, see above; ignored once the run has a checkpoint),
-# SEED (training seed, default 666, 2027, 2052, 2061, 2071 and 2081), THREADS (default 1; the shipped stage 3 ran with 2;
+# Environment: STAGE (1-7, default 4), STEPS (total steps, the one-cycle spans STEPS + 100;
+# default 2000, 1200, 700, 1500, 1000, 1500 and 1200), INIT (start from these weights with a fresh optimiser; default in
+# stages 2 to 7: the file named above; ignored once the run has a checkpoint),
+# SEED (training seed, default 666, 2027, 2052, 2061, 2071, 2081 and 2091), THREADS (default 1; the shipped stage 3 ran with 2;
 # see train_stereo_model.sh on threads and nice), BIN (default build/bin).
 # Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_mvs.ckpt --fp16`.
 set -euo pipefail
@@ -62,7 +64,9 @@ case "$STAGE" in
      scans=(--num-scenes 300 --seed 2070 --min-walls 3 --linear-rigs 0.8 --photo-probability 1); train_set=mvs_photo2 ;;
   6) STEPS=${STEPS:-1500}; SEED=${SEED:-2081}; views=5
      scans=(--num-scenes 300 --seed 2080 --min-walls 3 --linear-rigs 0.8 --photo-probability 0.9); train_set=mvs_wide ;;
-  *) echo "train_mvs_model: STAGE must be 1 to 6, not '$STAGE'" >&2; exit 1 ;;
+  7) STEPS=${STEPS:-1200}; SEED=${SEED:-2091}; views=5
+     scans=(--num-scenes 240 --seed 2090 --min-walls 3 --linear-rigs 0.8 --photo-probability 0.9); train_set=mvs_wide2 ;;
+  *) echo "train_mvs_model: STAGE must be 1 to 7, not '$STAGE'" >&2; exit 1 ;;
 esac
 val_set=mvs_val_walls
 stage_args=()
@@ -72,12 +76,13 @@ if [ "$STAGE" = 3 ]; then
 elif [ "$STAGE" -ge 4 ]; then
   val_set=mvs_val_rows
   stage_args=(--range-widening 0.5 --lr 1e-4)
-  if [ "$STAGE" = 6 ]; then stage_args+=(--bf16); fi
+  if [ "$STAGE" -ge 6 ]; then stage_args+=(--bf16); fi
 fi
 mkdir -p "$WORK"
 if [ "$STAGE" != 1 ] && [ -z "$INIT" ]; then
   prev=$((STAGE - 1))
-  case "$STAGE" in 2) commit=e0e3cb5 ;; 3) commit=85c6cd7 ;; 4) commit=ced4094 ;; *) commit=d761942; prev=4 ;; esac
+  case "$STAGE" in 2) commit=e0e3cb5 ;; 3) commit=85c6cd7 ;; 4) commit=ced4094 ;; 7) commit=74c7223; prev=6 ;;
+    *) commit=d761942; prev=4 ;; esac
   INIT=$WORK/mvs_stage${prev}_shipped.ckpt
   if [ ! -f "$INIT" ]; then
     git show "$commit:data/models/igev_mvs.ckpt" > "$INIT.tmp" ||
@@ -97,7 +102,7 @@ fi
 TEX=$WORK/textures
 make_texture_bank "$TEX"
 train_tex=$TEX
-if [ "$STAGE" = 6 ]; then
+if [ "$STAGE" -ge 6 ]; then
   train_tex=$WORK/textures_wide
   make_wide_texture_bank "$train_tex"
 fi

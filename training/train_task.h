@@ -20,6 +20,12 @@ struct StepOutput {
   double metric = 0;    // the training batch figure (MVS abs-rel, stereo EPE) of the final prediction
 };
 
+// One step's loaded, augmented and collated batch (the task's own tensors, already on its device).
+// The loop only hands it from LoadBatch to ForwardBatch, so each task defines what it holds.
+struct TrainBatch {
+  virtual ~TrainBatch() = default;
+};
+
 // The two figures a validation reports, named by the task (val_error_name, val_rate_name).
 struct ValFigures {
   double error = 0;    // MVS: abs_rel; stereo: EPE
@@ -37,8 +43,16 @@ class TrainTask {
   // module.train() plus the task's BatchNorm policy (stereo: freeze_bn).
   virtual void SetTrainMode() = 0;
   // Loads the batch of samples `indices` with the training randomisation drawn from
-  // Rng::For(seed, step, slot) and runs forward + loss (under bf16 autocast if enabled).
-  virtual StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) = 0;
+  // Rng::For(seed, step, slot). It reads only const state, so the loop may call it on a loader thread
+  // while the step before computes (TrainOptions.prefetch); the batch is the same either way.
+  virtual std::unique_ptr<TrainBatch> LoadBatch(const std::vector<int64_t>& indices, uint64_t seed,
+                                                int64_t step) const = 0;
+  // Forward + loss of a batch from LoadBatch (under bf16 autocast if enabled).
+  virtual StepOutput ForwardBatch(const TrainBatch& batch) = 0;
+  // Both in turn (the tests' single steps).
+  StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) {
+    return ForwardBatch(*LoadBatch(indices, seed, step));
+  }
   // Evaluates the held-out set (eval mode, no grad); samples <= 0 means all.
   virtual ValFigures Validate(int samples, int iterations) = 0;
   // Column names of the training metric and the two validation figures.

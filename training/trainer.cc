@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iomanip>
 #include <map>
 #include <sstream>
@@ -352,13 +353,13 @@ std::vector<int64_t> BatchIndices(const TrainOptions& options, int64_t step, int
   return indices;
 }
 
-// Forward, backward, gradient clipping and the update of one step (0-based `step`); a non-finite
+// Forward, backward, gradient clipping and the update of one step (0-based `step`) on its batch; a non-finite
 // loss or gradient norm skips the update. Fills loss, metric and grad_norm of the record; the
 // caller adds the step, the learning rate and the times.
-StepRecord OptimiserStep(TrainTask& task, AdamW* optimizer, const std::vector<int64_t>& indices,
-                         const TrainOptions& options, int64_t step) {
+StepRecord OptimiserStep(TrainTask& task, AdamW* optimizer, const TrainBatch& batch, const TrainOptions& options,
+                         int64_t step) {
   task.SetTrainMode();
-  StepOutput out = task.Forward(indices, options.seed, step);
+  StepOutput out = task.ForwardBatch(batch);
   optimizer->ZeroGrad();
   out.loss.backward();
   StepRecord r;
@@ -442,12 +443,20 @@ TrainSummary RunTraining(const TrainOptions& options_in, TaskFactory make_task) 
   double last_loss = 0;
   const int64_t stop_at =
       options.run_steps > 0 ? std::min(options.steps, state.step + options.run_steps) : options.steps;
+  // The batch of step s; with prefetch the next step's is loaded on a std::async thread during the
+  // step (a loader's exception comes out of get() in the step that needs the batch).
+  auto load = [&](int64_t s) {
+    return task->LoadBatch(BatchIndices(options, s, steps_per_epoch, task->train_size()), options.seed, s);
+  };
+  std::future<std::unique_ptr<TrainBatch>> next;
+  if (options.prefetch && step < stop_at) next = std::async(std::launch::async, load, step);
   while (step < stop_at) {
     Timer step_timer;
     const double lr = ScheduledLearningRate(schedule, options.lr_schedule, step, steps_per_epoch);
     optimizer.set_lr(lr);
-    StepRecord r = OptimiserStep(*task, &optimizer, BatchIndices(options, step, steps_per_epoch, task->train_size()),
-                                 options, step);
+    const std::unique_ptr<TrainBatch> batch = options.prefetch ? next.get() : load(step);
+    if (options.prefetch && step + 1 < stop_at) next = std::async(std::launch::async, load, step + 1);
+    StepRecord r = OptimiserStep(*task, &optimizer, *batch, options, step);
     ++step;
     last_loss = r.loss;
     const double seconds = step_timer.ElapsedSeconds();

@@ -71,6 +71,8 @@ struct TrainOptions {
   std::string device = "cpu";  // cpu | cuda | cuda:N
   int threads = 0;             // intra-op threads (0 = all cores)
   bool bf16 = false;           // bfloat16 autocast of the network's forward (CPU: AVX512-BF16 CPUs)
+  bool prefetch = true;        // load the next step's batch on a second thread while this one computes
+                               // (the batches are the same as without; one more core busy)
   uint64_t seed = 666;         // train_stereo.py: torch.manual_seed(666)
   int log_every = 1;           // steps between progress lines
   bool eval_only = false;      // no training: evaluate the weights (init_weights, or resume) on

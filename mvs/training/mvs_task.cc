@@ -17,7 +17,7 @@ namespace igev::training {
 namespace {
 
 // A batch of MvsSamples as the network's tensors.
-struct MvsBatch {
+struct MvsBatch : TrainBatch {
   torch::Tensor images;     // (B,V,3,H,W) float32 in [-1, 1]
   torch::Tensor proj;       // (B,V,4,4) float64, level-2 projections
   torch::Tensor depth_min;  // (B,) float64
@@ -141,13 +141,18 @@ class MvsTask : public TrainTask {
   std::string val_error_name() const override { return "abs_rel"; }
   std::string val_rate_name() const override { return "within_1pct"; }
 
-  StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) override {
+  std::unique_ptr<TrainBatch> LoadBatch(const std::vector<int64_t>& indices, uint64_t seed,
+                                        int64_t step) const override {
     std::vector<MvsSample> samples;
     for (size_t slot = 0; slot < indices.size(); ++slot) {
       Rng rng = Rng::For(seed, static_cast<uint64_t>(step), slot);
       samples.push_back(train_->Load(indices[slot], &rng));
     }
-    const MvsBatch batch = Collate(samples, device_);
+    return std::make_unique<MvsBatch>(Collate(samples, device_));
+  }
+
+  StepOutput ForwardBatch(const TrainBatch& loaded) override {
+    const MvsBatch& batch = dynamic_cast<const MvsBatch&>(loaded);
     mvs::IGEVMVSOutput out;
     {
       core::AutocastScope autocast(options_.bf16, device_);

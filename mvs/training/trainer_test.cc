@@ -256,6 +256,24 @@ TEST(Trainer, ResumeReproducesTheNextStep) {
   EXPECT_EQ(rb, 4);
 }
 
+// Loading the next batch on a second thread (the default) trains exactly what loading each batch in
+// its own step does: the batches come from per-step seeds, not from the order threads run in.
+TEST(Trainer, PrefetchedBatchesTrainBitExactlyLikeInlineOnes) {
+  const std::string prefetched = testing::CreateTestDir("prefetched");
+  const std::string inline_loaded = testing::CreateTestDir("inline_loaded");
+  TrainOptions a = TinyOptions(prefetched);
+  ASSERT_TRUE(a.prefetch) << "prefetch is the default";
+  TrainOptions b = TinyOptions(inline_loaded);
+  b.prefetch = false;
+  const TrainSummary sa = RunTraining(a, MakeMvsTask), sb = RunTraining(b, MakeMvsTask);
+  ASSERT_EQ(sa.last_step, 3);
+  ASSERT_EQ(sb.last_step, 3);
+  EXPECT_EQ(sa.last_loss, sb.last_loss);
+  ExpectBitEqual(core::LoadCheckpoint(JoinPath(prefetched, "checkpoints/step_0000003.ckpt"), ""),
+                 core::LoadCheckpoint(JoinPath(inline_loaded, "checkpoints/step_0000003.ckpt"), ""),
+                 "weights at step 3");
+}
+
 TEST(Trainer, AverageIsTheWeightedMeanOfCheckpoints) {
   const std::string dir = testing::CreateTestDir("average");
   const std::string a_path = JoinPath(dir, "a.ckpt"), b_path = JoinPath(dir, "b.ckpt");

@@ -28,7 +28,7 @@ torch::Tensor MapTensor(const cv::Mat& m) {
   return torch::from_blob(f.data, {1, f.rows, f.cols}, torch::kFloat32).clone();
 }
 
-struct StereoBatch {
+struct StereoBatch : TrainBatch {
   torch::Tensor left, right;  // (B,3,H,W) 0..255
   torch::Tensor disparity;    // (B,1,H,W)
   torch::Tensor valid;        // (B,H,W)
@@ -43,8 +43,12 @@ StereoBatch Collate(const std::vector<StereoTrainingSample>& samples, const torc
     d.push_back(MapTensor(s.disparity));
     v.push_back(MapTensor(s.valid).squeeze(0));
   }
-  return {torch::stack(l).to(device), torch::stack(r).to(device), torch::stack(d).to(device),
-          torch::stack(v).to(device)};
+  StereoBatch batch;
+  batch.left = torch::stack(l).to(device);
+  batch.right = torch::stack(r).to(device);
+  batch.disparity = torch::stack(d).to(device);
+  batch.valid = torch::stack(v).to(device);
+  return batch;
 }
 
 class StereoTask : public TrainTask {
@@ -100,7 +104,8 @@ class StereoTask : public TrainTask {
     }
   }
 
-  StepOutput Forward(const std::vector<int64_t>& indices, uint64_t seed, int64_t step) override {
+  std::unique_ptr<TrainBatch> LoadBatch(const std::vector<int64_t>& indices, uint64_t seed,
+                                        int64_t step) const override {
     std::vector<StereoTrainingSample> samples;
     for (size_t slot = 0; slot < indices.size(); ++slot) {
       Rng rng = Rng::For(seed, static_cast<uint64_t>(step), slot);
@@ -108,7 +113,11 @@ class StereoTask : public TrainTask {
       AugmentStereo(augment_, rng, &s);
       samples.push_back(std::move(s));
     }
-    const StereoBatch batch = Collate(samples, device_);
+    return std::make_unique<StereoBatch>(Collate(samples, device_));
+  }
+
+  StepOutput ForwardBatch(const TrainBatch& loaded) override {
+    const StereoBatch& batch = dynamic_cast<const StereoBatch&>(loaded);
     stereo::IGEVStereoOutput out;
     {
       core::AutocastScope autocast(options_.bf16, device_);
