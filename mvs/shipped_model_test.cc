@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 
 #include "io/base/file_util.h"
+#include "io/checkpoint/torch_archive.h"
 #include "mvs/igev_mvs.h"
 #include "stereo/core/runtime.h"
 #include "stereo/core/state_dict.h"
@@ -51,6 +52,11 @@ TEST(ShippedModel, LoadsStrictlyAndFindsASlantedPlane) {
   int64_t half = 0;
   for (const auto& [name, t] : tensors) half += t.scalar_type() == torch::kFloat16;
   EXPECT_GT(half, 400) << "the shipped file is stored as float16 (model card)";
+  // It recommends a working size 1.5 times the one under --max-image-size, which igev_mvs and
+  // igev_eval_mvs apply without --scale (model card: better on tsukuba, the demo and the statue).
+  const ckpt::InferenceDefaults defaults = ckpt::ReadInferenceDefaults(path);
+  ASSERT_EQ(defaults.size(), 1u);
+  EXPECT_EQ(defaults[0], (std::pair<std::string, double>("input_scale", 1.5)));
   IGEVMVSOptions options;
   options.iterations = 16;
   IGEVMVS net(options);

@@ -46,6 +46,8 @@
 # hourglass and GRU start the fresh run, which then reached the from-scratch run's step-400 validation
 # at step 200; "" = from scratch; ignored once the run has a checkpoint, and when INIT is given). The
 # shipped model's stage 1 started from the MVS model of that time, `git show e0e3cb5:data/models/igev_mvs.ckpt`.
+# Extra arguments go to igev_train: `--bf16` trains under bfloat16 autocast, 1.6 times the steps an hour of float32
+# on an AVX512-BF16 CPU (docs/benchmarks.md); the shipped stereo model trained in float32.
 # Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_stereo.ckpt --fp16`.
 set -euo pipefail
 WORK=$(realpath -m "${1:?usage: scripts/train_stereo_model.sh WORK [igev_train args]}")
