@@ -11,10 +11,11 @@
 #   STAGE=3 THREADS=1 scripts/train_mvs_model.sh W   # 700 steps from stage 2, rows of cameras, stereo layers
 #   STAGE=4 scripts/train_mvs_model.sh W     # 1,500 steps from stage 3, more photographs, more rows
 #   STAGE=6 scripts/train_mvs_model.sh W     # 1,500 steps from stage 4 in bfloat16, the wide texture bank
-#   build/bin/igev_train export --in W/run_stage6/checkpoints/step_0001500.ckpt --out data/models/igev_mvs.ckpt --fp16
+#   build/bin/igev_train export --in W/run_stage6/checkpoints/step_0001500.ckpt --out data/models/igev_mvs.ckpt --fp16 \
+#     --input-scale 1.5      # the working size x 1.5 when no --scale is given (model card)
 # STAGE=5 (1,000 steps from stage 4's file on 300 new scans whose textures are all photographs) is a
 # measured continuation, not shipped (docs/benchmarks.md: it gains on held-out synthetic scans, not on
-# tsukuba). STAGE=6 renders its 300 scans from the wide bank of scripts/lib/texture_bank.sh (211 images).
+# tsukuba), and so is STAGE=7 (1,200 steps from the shipped file on 240 more wide-bank scans). STAGE=6 renders its 300 scans from the wide bank of scripts/lib/texture_bank.sh (211 images).
 # Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5),
 # STAGE=3 stage 2's (commit 85c6cd7), STAGE=4 stage 3's (commit ced4094), STAGES 5 and 6 stage 4's (commit d761942)
 # and STAGE=7 stage 6's (commit 74c7223).
@@ -32,7 +33,7 @@
 # stage 3's file at peak lr 1e-4 with the range widening of stage 3. Stage 5 does the same from
 # stage 4's file on 300 new walled scans (seed 2070) whose textures are all photographs (--photo-probability 1);
 # stage 6 from stage 4's file on 300 new walled scans (seed 2080, 90% photographs of the wide bank) in bfloat16;
-# stage 7, 1,200 steps from the five-run file (commit 74c7223) on 240 more scans of that kind (seed 2090).
+# stage 7 from the five-run file (commit 74c7223) on 240 more scans of that kind (seed 2090).
 # Stages 1 and 2 validate on 4 held-out scans with walls (seed 12346), stages 3 to 6 on 4 held-out rows
 # (seed 12347); the model card also evaluates on 4 open ones (seed 12345). None is trained on.
 #
@@ -41,7 +42,7 @@
 # stages 2 to 7: the file named above; ignored once the run has a checkpoint),
 # SEED (training seed, default 666, 2027, 2052, 2061, 2071, 2081 and 2091), THREADS (default 1; the shipped stage 3 ran with 2;
 # see train_stereo_model.sh on threads and nice), BIN (default build/bin).
-# Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_mvs.ckpt --fp16`.
+# Export a checkpoint with `igev_train export --in CKPT --out data/models/igev_mvs.ckpt --fp16 --input-scale 1.5`.
 set -euo pipefail
 WORK=$(realpath -m "${1:?usage: scripts/train_mvs_model.sh WORK [igev_train args]}")
 shift
