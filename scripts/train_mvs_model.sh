@@ -15,7 +15,8 @@
 #     --input-scale 1.5      # the working size x 1.5 when no --scale is given (model card)
 # STAGE=5 (1,000 steps from stage 4's file on 300 new scans whose textures are all photographs) is a
 # measured continuation, not shipped (docs/benchmarks.md: it gains on held-out synthetic scans, not on
-# tsukuba), and so is STAGE=7 (1,200 steps from the shipped file on 240 more wide-bank scans). STAGE=6 renders its 300 scans from the wide bank of scripts/lib/texture_bank.sh (211 images).
+# tsukuba), and so is STAGE=7 (1,200 steps from the shipped file on 240 more wide-bank scans).
+# STAGE=6 renders its 300 scans from the wide bank of scripts/lib/texture_bank.sh (211 images).
 # Without INIT, STAGE=2 takes stage 1's file from the git history into WORK (commit e0e3cb5),
 # STAGE=3 stage 2's (commit 85c6cd7), STAGE=4 stage 3's (commit ced4094), STAGES 5 and 6 stage 4's (commit d761942)
 # and STAGE=7 stage 6's (commit 74c7223).
